@@ -31,9 +31,9 @@ GEN := $(BUILD)/gen
 
 # Debian 12 packages the build, the main job and the tests need.
 DEB_PKGS := build-essential pkg-config liblcm-dev liblcm-bin libglib2.0-dev libeigen3-dev \
-            libgtest-dev libbenchmark-dev gcc-arm-none-eabi libnewlib-arm-none-eabi \
+            libgtest-dev libbenchmark-dev libceres-dev gcc-arm-none-eabi libnewlib-arm-none-eabi \
             python3 python3-numpy python3-matplotlib python3-pytest python3-venv can-utils \
-            qemu-system-x86 busybox-static xz-utils iproute2
+            qemu-system-x86 busybox-static xz-utils iproute2 clang-14 libclang-rt-14-dev
 
 ALL_TARGETS :=
 TEST_BINS   :=
@@ -45,6 +45,7 @@ include host/rules.mk
 include tests/rules.mk
 include tests/hil/rules.mk
 include host/bench/bench.mk
+include host/tools/ident.mk
 
 .PHONY: all deps run test bench clean hil
 all: $(ALL_TARGETS)

@@ -55,3 +55,17 @@ $(HOST_TENDON): $(OBJ)/host/cli/tendon_main.o $(HOST_LIB)
 	$(CXX) $(LDFLAGS) $^ -o $@
 
 ALL_TARGETS += $(HOST_TENDON)
+
+# rcs-logger: lcm-logger's file format without its 30-message queue (see
+# host/logger/main.c); the runs and tests record with it.
+HOST_LOGGER := $(BIN)/rcs-logger
+
+$(OBJ)/host/logger/%.o: host/logger/%.c
+	@mkdir -p $(dir $@)
+	$(CC) $(CFLAGS) $(LCM_CFLAGS) -c $< -o $@
+
+$(HOST_LOGGER): $(OBJ)/host/logger/main.o
+	@mkdir -p $(dir $@)
+	$(CC) $(LDFLAGS) $^ $(LCM_LIBS) -o $@
+
+ALL_TARGETS += $(HOST_LOGGER)

@@ -5,9 +5,9 @@
 #include <poll.h>
 #include <string.h>
 
+#include "lcm_decode.h"
 #include "rcs_arm_command_t.h"
 #include "rcs_arm_setpoint_t.h"
-#include "rcs_arm_state_t.h"
 #include "rcs_controller_status_t.h"
 #include "rcs_param_set_t.h"
 #include "rcs_tendon_command_t.h"
@@ -15,11 +15,9 @@
 
 typedef struct {
     lcm_t *lcm;
-    int n;
+    fw_lcm_state_filter filter;  /* joints, newest seq accepted */
     int have_pending;
     fw_state pending;            /* newest state received since the last poll */
-    int64_t newest_seq;
-    int have_any;
     int64_t status_seq, setpoint_seq, command_seq;
 } lcm_impl;
 
@@ -31,25 +29,17 @@ static void on_state(const lcm_recv_buf_t *rbuf, const char *channel, void *user
 {
     (void)channel;
     (void)user;
-    rcs_arm_state_t m;
-    const int used = rcs_arm_state_t_decode(rbuf->data, 0, (int)rbuf->data_size, &m);
-    if (used < 0 || (uint32_t)used != rbuf->data_size) {   /* bad fingerprint, short or long */
+    fw_state s;
+    const int r = fw_lcm_decode_state(&g.filter, rbuf->data, rbuf->data_size, &s);
+    if (r == FW_LCM_STATE_MALFORMED) {
         g_port->c.states_malformed++;
         return;
     }
-    if (m.num_joints != g.n || (g.have_any && m.seq <= g.newest_seq)) {
-        g_port->c.states_rejected++;                        /* wrong robot, repeated or reordered */
+    if (r != FW_LCM_STATE_OK) {
+        g_port->c.states_rejected++;
         return;
     }
-    g.have_any = 1;
-    g.newest_seq = m.seq;
-    g.pending.seq = m.seq;
-    g.pending.t_s = (double)m.t_us * 1e-6;
-    g.pending.n = m.num_joints;
-    for (int i = 0; i < FW_MAX_JOINTS; ++i) {
-        g.pending.q_rad[i] = m.q_rad[i];
-        g.pending.qd_rad_s[i] = m.qd_rad_s[i];
-    }
+    g.pending = s;
     g.have_pending = 1;
     g_port->c.states_received++;
 }
@@ -113,7 +103,7 @@ static int send_command(fw_port *p, const fw_command *cmd)
 int fw_lcm_open(const char *url, int num_joints, fw_port *port)
 {
     memset(&g, 0, sizeof g);
-    g.n = num_joints;
+    g.filter.n = num_joints;
     g.lcm = lcm_create(url);
     if (!g.lcm) return -1;
     if (!port) return 0;
@@ -197,6 +187,14 @@ void fw_lcm_publish_status(const fw_ctrl_data *d, const fw_port *p, const fw_sta
     m.states_malformed = p->c.states_malformed;
     m.states_rejected = p->c.states_rejected;
     m.commands_sent = p->c.commands_sent;
+    m.frames_bad_id = p->c.frames_bad_id;
+    m.frames_bad_dlc = p->c.frames_bad_dlc;
+    m.frames_bad_range = p->c.frames_bad_range;
+    m.frames_repeated = p->c.frames_repeated;
+    m.frames_stale = p->c.frames_stale;
+    m.frames_other = p->c.frames_other;
+    m.frames_lost_kernel = p->c.frames_lost_kernel;
+    m.sets_dropped = p->c.sets_dropped;
     m.torque_clamps = d->torque_clamps;
     m.tension_saturations = d->tension_saturations;
     m.link_quality = fw_ctrl_link_quality(d);

@@ -15,6 +15,7 @@
 #include <time.h>
 
 #include "can_port.h"
+#include "excitation_load.h"
 #include "fw_controller.h"
 #include "fw_smc.h"
 #include "fw_timing.h"
@@ -46,6 +47,9 @@ typedef struct {
     double tensions[FW_MAX_JOINTS];  /* tendon_open_loop */
     int ntensions;
     char traj[16];
+    char excitation[256];            /* --trajectory fourier: the .exc file */
+    int cycles;                      /* periods of the excitation played */
+    int duration_set;
     char from_pose[32], to_pose[32];
     int gain_mode;
     double K_value;
@@ -74,6 +78,7 @@ static fw_port g_port;
 static fw_hist g_period_hist, g_compute_hist;
 static int64_t g_overruns;
 static fw_pf g_config_pf;
+static fw_traj g_exc_tension;        /* tendon robot: the tension series (kind = tension) */
 
 static void usage(FILE *f)
 {
@@ -107,7 +112,14 @@ static void usage(FILE *f)
         "                          (arm2 default: xy 0,0.3; NAME: a pose_NAME of the robot file)\n"
         "  --to-xy X,Y   | --to-q q1,q2..   | --to-pose NAME     trajectory end\n"
         "                          (arm2 default: xy 0.3554,0)\n"
-        "  --traj cubic|quintic    time law (default cubic for arm2, quintic (jtraj) otherwise)\n"
+        "  --traj cubic|quintic|fourier   time law (default cubic for arm2, quintic (jtraj) otherwise;\n"
+        "                          --trajectory is the same option)\n"
+        "  --excitation FILE.exc   fourier: the excitation (host/robots/*.exc); arms track it (kind =\n"
+        "                          joint, from q(0): start the plant there at rest); the tendon robot\n"
+        "                          plays its tensions with tendon_open_loop (kind = tension), clipped\n"
+        "                          to [--f-min, --f-max] and counted\n"
+        "  --cycles C              fourier: periods played, then held at q(0) (default 1); --duration\n"
+        "                          defaults to C periods\n"
         "  --elbow pos|neg         IK branch for xy end points (default pos: q2 > 0)\n"
         "  --tf S                  duration of the cubic move (default 3)\n"
         "  --clock lockstep|realtime   (default lockstep)\n"
@@ -205,9 +217,15 @@ static int set_option(const char *key, const char *val, char *err, size_t errlen
         if (parse_number(val, &o->pin_ms) || !(o->pin_ms >= 0)) BAD("expected a number >= 0");
     } else if (!strcmp(key, "e-max-deg") || !strcmp(key, "e_max_deg")) {
         if (parse_number(val, &o->e_max_deg) || !(o->e_max_deg > 0)) BAD("expected a number > 0");
-    } else if (!strcmp(key, "traj")) {
-        if (strcmp(val, "cubic") && strcmp(val, "quintic")) BAD("expected cubic or quintic");
+    } else if (!strcmp(key, "traj") || !strcmp(key, "trajectory")) {
+        if (strcmp(val, "cubic") && strcmp(val, "quintic") && strcmp(val, "fourier")) BAD("expected cubic, quintic or fourier");
         snprintf(o->traj, sizeof o->traj, "%s", val);
+    } else if (!strcmp(key, "excitation")) {
+        if (!val[0] || strlen(val) >= sizeof o->excitation) BAD("expected a file name");
+        snprintf(o->excitation, sizeof o->excitation, "%s", val);
+    } else if (!strcmp(key, "cycles")) {
+        if (parse_number(val, &x) || x < 1 || x > 100000 || x != floor(x)) BAD("expected an integer in [1, 100000]");
+        o->cycles = (int)x;
     } else if (!strcmp(key, "from-pose") || !strcmp(key, "from_pose")) {
         snprintf(o->from_pose, sizeof o->from_pose, "%s", val);
         o->nfrom = 0;
@@ -241,6 +259,7 @@ static int set_option(const char *key, const char *val, char *err, size_t errlen
         snprintf(o->clock, sizeof o->clock, "%s", val);
     } else if (!strcmp(key, "duration")) {
         if (parse_number(val, &o->duration_s) || !(o->duration_s > 0) || o->duration_s > 86400) BAD("expected 0 < S <= 86400");
+        o->duration_set = 1;
     } else if (!strcmp(key, "stale-ticks") || !strcmp(key, "stale_ticks")) {
         if (parse_number(val, &x) || x < 0 || x > 10000 || x != floor(x)) BAD("expected an integer in [0, 10000]");
         o->stale_ticks = (int)x;
@@ -315,6 +334,7 @@ static void defaults(void)
     o->tf_s = 3.0;
     snprintf(o->clock, sizeof o->clock, "lockstep");
     o->duration_s = 4.0;
+    o->cycles = 1;
     o->stale_ticks = 20;
     o->delay_ticks = -1;
     o->wait_state_s = 10.0;
@@ -392,6 +412,51 @@ static void param(const char *name, int joint, double v)
     g_pvalues[g_pcount++] = v;
 }
 
+/* --trajectory fourier: an arm tracks the series from q(0); the tendon robot
+ * plays it as tensions in open loop (its output setpoint held at 0). */
+static int load_excitation(char *err, size_t errlen)
+{
+    options *o = &g_opt;
+    fw_ctrl_config *c = &g_cfg;
+    int is_tension = 0;
+    if (!o->excitation[0]) { snprintf(err, errlen, "--trajectory fourier needs --excitation FILE.exc"); return -1; }
+    fw_traj *tr = c->kind == FW_CTRL_TENDON ? &g_exc_tension : &c->traj;
+    if (fw_excitation_load(o->excitation, &g_model, o->cycles, tr, &is_tension, err, errlen)) return -1;
+    if (is_tension) {
+        if (!c->tendon.open_loop) {
+            snprintf(err, errlen, "a tension excitation is played by --controller tendon_open_loop");
+            return -1;
+        }
+        fw_setpoint f0;
+        fw_traj_eval(tr, 0.0, &f0);
+        c->tendon.f_series = tr;
+        c->tendon.f_open_n[0] = f0.q_rad[0];    /* recorded: the tensions at rest, f(0) */
+        c->tendon.f_open_n[1] = f0.q_rad[1];
+        c->traj.shape = FW_TRAJ_CUBIC;          /* the output setpoint: held at 0 */
+        c->traj.q0_rad[0] = c->traj.qf_rad[0] = 0.0;
+        c->traj.tf_s = tr->tf_s;
+    }
+    if (!o->duration_set) o->duration_s = tr->tf_s;
+    if (!o->quiet)
+        fprintf(stderr, "rcs-fw: %s excitation %s: %d series x %d harmonics, period %g s, %d cycle(s), run %g s\n",
+                is_tension ? "tension" : "joint", o->excitation, tr->n, tr->fourier.harmonics,
+                2.0 * 3.14159265358979323846 / tr->fourier.wf_rad_s, tr->fourier.cycles, o->duration_s);
+    return 0;
+}
+
+/* Excitation figures for CTRL_CONFIG (after the controller's own). */
+static void excitation_params(const fw_traj *tr)
+{
+    if (tr->shape != FW_TRAJ_FOURIER) return;
+    fw_setpoint s0;
+    fw_traj_eval(tr, 0.0, &s0);
+    param("traj_fourier", 0, 1.0);
+    param("exc_harmonics", 0, (double)tr->fourier.harmonics);
+    param("exc_base_frequency_hz", 0, tr->fourier.wf_rad_s / (2.0 * 3.14159265358979323846));
+    param("exc_cycles", 0, (double)tr->fourier.cycles);
+    for (int i = 0; i < tr->n; ++i) param("exc_start", i + 1, s0.q_rad[i]);
+}
+
 static int setup(char *err, size_t errlen)
 {
     options *o = &g_opt;
@@ -429,7 +494,10 @@ static int setup(char *err, size_t errlen)
         c->tendon.Ts_s = c->period_s;
         c->tendon.open_loop = !strcmp(o->controller, "tendon_open_loop");
         if (c->tendon.open_loop) {
-            if (o->ntensions != 2) { snprintf(err, errlen, "tendon_open_loop needs --tensions fL,fR"); return -1; }
+            if (o->ntensions != 2 && !o->excitation[0]) {
+                snprintf(err, errlen, "tendon_open_loop needs --tensions fL,fR or --trajectory fourier --excitation FILE");
+                return -1;
+            }
             c->tendon.f_open_n[0] = o->tensions[0];
             c->tendon.f_open_n[1] = o->tensions[1];
             /* no trajectory to follow: hold the output at 0 (reported, not controlled) */
@@ -450,9 +518,16 @@ static int setup(char *err, size_t errlen)
     c->traj.tf_s = o->tf_s;
     c->traj.shape = o->traj[0] ? (!strcmp(o->traj, "quintic") ? FW_TRAJ_QUINTIC : FW_TRAJ_CUBIC)
                                : (g_model.kind == FW_ROBOT_SERIAL ? FW_TRAJ_QUINTIC : FW_TRAJ_CUBIC);
-    if (endpoint("from", o->from, o->nfrom, o->from_xy, o->from_pose, c->traj.q0_rad, err, errlen) ||
-        endpoint("to", o->to, o->nto, o->to_xy, o->to_pose, c->traj.qf_rad, err, errlen))
+    const int fourier = !strcmp(o->traj, "fourier");
+    if (fourier) {
+        if (load_excitation(err, errlen)) return -1;
+    } else if (o->excitation[0]) {
+        snprintf(err, errlen, "--excitation needs --trajectory fourier");
         return -1;
+    } else if (endpoint("from", o->from, o->nfrom, o->from_xy, o->from_pose, c->traj.q0_rad, err, errlen) ||
+               endpoint("to", o->to, o->nto, o->to_xy, o->to_pose, c->traj.qf_rad, err, errlen)) {
+        return -1;
+    }
 
     if (c->kind == FW_CTRL_TENDON) {
         if (fw_ctrl_init(c, &g_data)) { snprintf(err, errlen, "controller configuration rejected"); return -1; }
@@ -480,6 +555,7 @@ static int setup(char *err, size_t errlen)
         param("traj_qf_rad", 0, c->traj.qf_rad[0]);
         param("stale_limit_ticks", 0, (double)c->stale_limit_ticks);
         param("duration_s", 0, o->duration_s);
+        if (t->f_series) excitation_params(t->f_series);
         return 0;
     }
 
@@ -512,7 +588,8 @@ static int setup(char *err, size_t errlen)
     if (fw_ctrl_init(c, &g_data)) { snprintf(err, errlen, "controller configuration rejected"); return -1; }
     if (!o->quiet && c->kind == FW_CTRL_CTC)
         fprintf(stderr, "rcs-fw: %s ctc, kp %.1f kd %.1f (joint 1), %s trajectory over %g s\n", g_model.name,
-                c->ctc.kp[0], c->ctc.kd[0], c->traj.shape == FW_TRAJ_QUINTIC ? "quintic" : "cubic", c->traj.tf_s);
+                c->ctc.kp[0], c->ctc.kd[0], c->traj.shape == FW_TRAJ_QUINTIC ? "quintic" : c->traj.shape == FW_TRAJ_FOURIER ? "fourier" : "cubic",
+                c->traj.tf_s);
     else if (!o->quiet) {
         fprintf(stderr, "rcs-fw: %s %s, K bound (13) = %.1f rad/s^2 (beta %.3f, da_max %.2f, |u_eq| %.2f, D %.3f)\n",
                 g_model.name, o->controller, b.K_bound, b.beta_max, b.delta_a_max, b.u_eq_max, b.D_max);
@@ -544,12 +621,13 @@ static int setup(char *err, size_t errlen)
     param("delay_ticks", 0, (double)delay);
     param("sampled_ok", 0, margin < limit ? 1.0 : 0.0);
     param("gain_mode", 0, (double)o->gain_mode);
-    param("traj_tf_s", 0, o->tf_s);
+    param("traj_tf_s", 0, c->traj.tf_s);
     for (int i = 0; i < n; ++i) param("traj_q0_rad", i + 1, c->traj.q0_rad[i]);
     for (int i = 0; i < n; ++i) param("traj_qf_rad", i + 1, c->traj.qf_rad[i]);
     for (int i = 0; i < n; ++i) param("tau_max_nm", i + 1, g_model.tau_max_nm[i]);
     param("stale_limit_ticks", 0, (double)c->stale_limit_ticks);
     param("duration_s", 0, o->duration_s);
+    excitation_params(&c->traj);
     return 0;
 }
 
@@ -729,6 +807,13 @@ int main(int argc, char **argv)
                 (long long)g_data.torque_clamps, fw_hist_quantile(&g_period_hist, 0.5),
                 fw_hist_quantile(&g_period_hist, 0.99), g_period_hist.max_us, (long long)g_overruns,
                 g_data.state == FW_RUN_FAULT ? ", fault " : "", fw_fault_name(g_data.fault));
+    if (!g_opt.quiet && over_can)
+        fprintf(stderr, "rcs-fw: CAN frames refused: %lld bad ID, %lld bad DLC, %lld bad range, %lld repeated, "
+                "%lld stale, %lld other; %lld lost in the kernel, %lld incomplete sets\n",
+                (long long)g_port.c.frames_bad_id, (long long)g_port.c.frames_bad_dlc,
+                (long long)g_port.c.frames_bad_range, (long long)g_port.c.frames_repeated,
+                (long long)g_port.c.frames_stale, (long long)g_port.c.frames_other,
+                (long long)g_port.c.frames_lost_kernel, (long long)g_port.c.sets_dropped);
     fw_lcm_close();
     return g_data.state == FW_RUN_FAULT ? 3 : 0;
 }

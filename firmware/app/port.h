@@ -14,6 +14,15 @@ typedef struct {
     int64_t states_rejected;     /* decodable but wrong joint count or not newer */
     int64_t commands_sent;
     int64_t send_errors;
+    /* CAN only (0 over LCM): why frames were refused, from the codec's counts. */
+    int64_t frames_bad_id;       /* an ID of the robot's block not in its frame set */
+    int64_t frames_bad_dlc;      /* wrong length or FD flag for the ID */
+    int64_t frames_bad_range;    /* an invalid raw value */
+    int64_t frames_repeated;     /* the last set's counter again, or a frame twice in a set */
+    int64_t frames_stale;        /* counter behind the last set */
+    int64_t frames_other;        /* extended, RTR or error frames, wrong MTU */
+    int64_t frames_lost_kernel;  /* dropped by the kernel: socket receive queue full */
+    int64_t sets_dropped;        /* state frame sets abandoned incomplete */
 } fw_port_counters;
 
 typedef struct fw_port {

@@ -246,8 +246,8 @@ static int find_frame(fw_can_rx *rx, const fw_can_frame *f, const uint32_t *ids,
     return FW_CAN_E_ID;
 }
 
-/* Counter rules of fw_can.h for frame `bit` with counter k: FW_CAN_E_REPEATED
- * or 0 (the frame belongs to the set being collected, possibly a new one). */
+/* Counter rules of fw_can.h for frame `bit` with counter k: FW_CAN_E_REPEATED,
+ * FW_CAN_E_STALE or 0 (the frame belongs to the set being collected, possibly a new one). */
 static int counter_step(fw_can_rx *rx, unsigned k, uint32_t bit)
 {
     if (rx->collecting && k == rx->counter) {
@@ -264,6 +264,14 @@ static int counter_step(fw_can_rx *rx, unsigned k, uint32_t bit)
         if (d == 0) {
             rx->repeated++;
             return FW_CAN_E_REPEATED;
+        }
+        if (d > FW_CAN_MAX_STEP) {
+            /* Behind the last set (by 16 - d): old data replayed or reordered. A
+             * 4-bit counter cannot tell this from a gap of d - 1 lost states, so
+             * gaps of more than FW_CAN_MAX_STEP - 1 states are refused until the
+             * counter comes round into the window (at most 16 - d sets). */
+            rx->stale++;
+            return FW_CAN_E_STALE;
         }
         step = d;
         if (d > 1) {

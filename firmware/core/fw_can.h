@@ -41,8 +41,10 @@
  * collects the frames of one counter value until the set is complete, and
  * reports: the same counter as the last complete set, or a frame twice in a
  * set (FW_CAN_E_REPEATED, rejected); counter values missing since the last
- * complete set (FW_CAN_SKIPPED, the newest data is still used); a set
- * abandoned incomplete because the next counter began (FW_CAN_DROPPED).
+ * complete set (FW_CAN_SKIPPED, the newest data is still used) when the step
+ * from the last set is 2..FW_CAN_MAX_STEP; a counter 1..7 behind the last set
+ * (step 9..15: stale data, replayed or reordered, FW_CAN_E_STALE, rejected);
+ * a set abandoned incomplete because the next counter began (FW_CAN_DROPPED).
  *
  * Frame sets at 1 kHz (fw_can_frame_set, load from fw_busload_tick):
  *   classic 1 Mbit/s: arm2 2 x STATE (6 B) + CMD_0 (6 B): 345 bits, 34.5 %;
@@ -116,8 +118,12 @@ enum {
     FW_CAN_E_REPEATED = -3,      /* counter repeated: stale or duplicated data */
     FW_CAN_E_RANGE = -4,         /* value out of range, invalid raw or non-finite */
     FW_CAN_E_CFG = -5,           /* bad configuration or sizes */
-    FW_CAN_E_ARG = -6            /* null pointer, too small a buffer */
+    FW_CAN_E_ARG = -6,           /* null pointer, too small a buffer */
+    FW_CAN_E_STALE = -7          /* counter behind the last set: stale data */
 };
+
+/* Largest counter step accepted as new data (7 states lost in between). */
+#define FW_CAN_MAX_STEP 8
 
 /* A receiver: collects the frames of one direction (state or command). */
 typedef struct {
@@ -133,7 +139,7 @@ typedef struct {
     fw_state state;              /* the state being collected */
     fw_command command;          /* the command being collected */
     /* counts */
-    long complete, repeated, missed, dropped, bad_id, bad_dlc, bad_range;
+    long complete, repeated, stale, missed, dropped, bad_id, bad_dlc, bad_range;
 } fw_can_rx;
 
 /* 0 if cfg describes one of the robots (n_joints, n_tendons, period), else FW_CAN_E_CFG. */

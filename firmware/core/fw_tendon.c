@@ -28,6 +28,17 @@ fw_tendon_verdict fw_tendon_law(const fw_xjoint_model *m, const fw_tendon_params
         d->w = d->w_c = 0.0;
         d->f.lambda_n = 0.0;
         d->f.saturated = 0;
+        if (p->f_series) {
+            fw_setpoint fs;
+            fw_traj_eval(p->f_series, sp->t_s, &fs);
+            for (int i = 0; i < 2; ++i) {
+                const double f = fs.q_rad[i];
+                d->f.f_raw_n[i] = f;
+                d->f.f_n[i] = f < p->f_min_n ? p->f_min_n : f > p->f_max_n ? p->f_max_n : f;
+                if (d->f.f_n[i] != f) d->f.saturated = 1;
+            }
+            return FW_TENDON_OK;
+        }
         for (int i = 0; i < 2; ++i) d->f.f_raw_n[i] = d->f.f_n[i] = p->f_open_n[i];
         return FW_TENDON_OK;
     }

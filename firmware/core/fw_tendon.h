@@ -12,6 +12,7 @@
 #define FW_TENDON_H
 
 #include "fw_tension.h"
+#include "fw_traj.h"
 #include "fw_types.h"
 #include "fw_xjoint.h"
 
@@ -26,6 +27,10 @@ typedef struct {
     double Ts_s;
     int open_loop;              /* 1: no control, the tensions f_open_n (the paper's open-loop step) */
     double f_open_n[2];
+    /* open loop: if set, the tensions follow this series (n = 2, tensions in
+     * N in place of q, e.g. a Fourier excitation) at the setpoint's time,
+     * clipped to [f_min_n, f_max_n] with f.saturated set; else f_open_n */
+    const fw_traj *f_series;
 } fw_tendon_params;
 
 typedef struct {

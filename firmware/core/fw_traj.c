@@ -1,5 +1,7 @@
 #include "fw_traj.h"
 
+#include <math.h>
+
 static void cubic(const fw_traj *tr, double t_s, fw_setpoint *sp)
 {
     double s = 0.0, sd = 0.0, sdd = 0.0;
@@ -45,9 +47,54 @@ static void quintic(const fw_traj *tr, double t_s, fw_setpoint *sp)
     }
 }
 
+int fw_traj_fourier_setup(fw_traj *tr, double base_frequency_hz, int cycles)
+{
+    const int H = tr->fourier.harmonics;
+    if (!(base_frequency_hz > 0.0) || !isfinite(base_frequency_hz) || cycles < 1 || H < 1 ||
+        H > FW_TRAJ_MAX_HARMONICS)
+        return -1;
+    tr->fourier.cycles = cycles;
+    tr->fourier.wf_rad_s = 2.0 * 3.14159265358979323846 * base_frequency_hz;
+    tr->tf_s = (double)cycles / base_frequency_hz;
+    return 0;
+}
+
+/* sin(l x), cos(l x) for l = 1..H by the angle-addition recurrence: two libm
+ * calls per tick instead of 2 H, error growing like l eps (l <= 16). The
+ * phase is taken modulo the period first, so long runs keep full accuracy. */
+static void fourier(const fw_traj *tr, double t_s, fw_setpoint *sp)
+{
+    const fw_traj_fourier *f = &tr->fourier;
+    const int H = f->harmonics < FW_TRAJ_MAX_HARMONICS ? f->harmonics : FW_TRAJ_MAX_HARMONICS;
+    const double wf = f->wf_rad_s, period = 2.0 * 3.14159265358979323846 / wf;
+    const int hold = !(t_s > 0.0 && t_s < tr->tf_s);   /* also a NaN time: at rest at q(0) */
+    const double x = hold ? 0.0 : wf * fmod(t_s, period);
+    double s[FW_TRAJ_MAX_HARMONICS], c[FW_TRAJ_MAX_HARMONICS];
+    const double s1 = sin(x), c1 = cos(x);
+    s[0] = s1;
+    c[0] = c1;
+    for (int l = 1; l < H; ++l) {
+        s[l] = s[l - 1] * c1 + c[l - 1] * s1;
+        c[l] = c[l - 1] * c1 - s[l - 1] * s1;
+    }
+    for (int j = 0; j < tr->n; ++j) {
+        double q = tr->q0_rad[j], qd = 0.0, qdd = 0.0;
+        for (int l = 0; l < H; ++l) {
+            const double lw = (double)(l + 1) * wf, a = f->a[j][l], b = f->b[j][l];
+            q += (a * s[l] - b * c[l]) / lw;
+            qd += a * c[l] + b * s[l];
+            qdd += lw * (b * c[l] - a * s[l]);
+        }
+        sp->q_rad[j] = q;
+        sp->qd_rad_s[j] = hold ? 0.0 : qd;
+        sp->qdd_rad_s2[j] = hold ? 0.0 : qdd;
+    }
+}
+
 void fw_traj_eval(const fw_traj *tr, double t_s, fw_setpoint *sp)
 {
     sp->t_s = t_s;
     if (tr->shape == FW_TRAJ_QUINTIC) quintic(tr, t_s, sp);
+    else if (tr->shape == FW_TRAJ_FOURIER) fourier(tr, t_s, sp);
     else cubic(tr, t_s, sp);
 }

@@ -82,6 +82,19 @@ const char kHelp[] =
     "                            config stay on LCM\n"
     "  --iface NAME --can fd|classic --dbc FILE   the CAN interface (vcan0), frame set (fd) and\n"
     "                            the protocol (firmware/can/rcs.dbc; required with --transport can)\n"
+    "Simulated sensors and friction (identification logs; ARM_TRUTH stays exact):\n"
+    "  --encoder-counts N        sensed q rounded to steps of 2 pi / N rad, N >= 2: the counts\n"
+    "                            per joint revolution, link side (default: no quantization)\n"
+    "  --q-noise-rad S           Gaussian noise on the sensed q, std S rad (before quantization)\n"
+    "  --qd-noise-rad-s S        Gaussian noise on the sensed qd, std S rad/s\n"
+    "  --tau-noise-nm S[,S..]    Gaussian noise on ARM_STATE.tau_applied_nm (the torque measurement),\n"
+    "                            std per joint or one for all, N m\n"
+    "  --seed N                  seed of the noise generator (mt19937_64; default 1: reproducible)\n"
+    "  --viscous A,B             arm2: joint viscous friction, N m s/rad (default: robot file's)\n"
+    "  --coulomb A,B             arm2: Coulomb friction, N m, smoothed by tanh(qd / the file's\n"
+    "                            coulomb_vel_scale_rad_s) (default: robot file's)\n"
+    "  --spring-stiffness K      tendon robot: spring stiffness, N/m (default: robot file's)\n"
+    "  --pivot-viscous FV        tendon robot: pivot viscous friction, N m s/rad (default: robot file's)\n"
     "  --quiet                   no summary line at exit\n"
     "  --help                    this text\n"
     "\n"
@@ -99,6 +112,7 @@ struct Options {
   std::string robot, lcm_url, start_pose;
   std::string transport = "lcm", iface = "vcan0", can_variant = "fd", dbc;
   rcs_sim::PlantOptions plant;
+  rcs_sim::SensorOptions sensor;
   bool have_q0 = false, have_xy = false, have_elbow = false, elbow_pos = true, have_qd0 = false;
   std::vector<double> q0, qd0, xy{0.0, 0.3};
   double duration = 4.0, wait_ready = 10.0;
@@ -142,6 +156,42 @@ std::vector<double> parse_list(const std::string& opt, const std::string& s, std
   return v;
 }
 
+double parse_nonneg(const std::string& opt, const std::string& s) {
+  const double v = parse_double(opt, s);
+  if (v < 0) throw UsageError(opt + " must be >= 0");
+  return v;
+}
+
+// The sensor model and friction/stiffness overrides; false if opt is none of them.
+bool parse_sensor_option(const std::string& opt, const std::string& val, Options* o) {
+  if (opt == "--encoder-counts") {
+    o->sensor.encoder_counts = parse_long(opt, val, 2, 1L << 40);
+  } else if (opt == "--q-noise-rad") {
+    o->sensor.q_noise_rad = parse_nonneg(opt, val);
+  } else if (opt == "--qd-noise-rad-s") {
+    o->sensor.qd_noise_rad_s = parse_nonneg(opt, val);
+  } else if (opt == "--tau-noise-nm") {
+    o->sensor.tau_noise_nm = parse_list(opt, val);
+    for (double v : o->sensor.tau_noise_nm)
+      if (v < 0) throw UsageError("--tau-noise-nm values must be >= 0");
+  } else if (opt == "--seed") {
+    o->sensor.seed = static_cast<unsigned long long>(parse_long(opt, val, 0, 0x7fffffffffffffffL));
+  } else if (opt == "--viscous" || opt == "--coulomb") {
+    std::vector<double> v = parse_list(opt, val);
+    for (double x : v)
+      if (x < 0) throw UsageError(opt + " values must be >= 0");
+    (opt == "--viscous" ? o->plant.viscous : o->plant.coulomb) = v;
+  } else if (opt == "--spring-stiffness") {
+    o->plant.spring_stiffness = parse_double(opt, val);
+    if (!(o->plant.spring_stiffness > 0)) throw UsageError("--spring-stiffness must be > 0");
+  } else if (opt == "--pivot-viscous") {
+    o->plant.pivot_viscous = parse_nonneg(opt, val);
+  } else {
+    return false;
+  }
+  return true;
+}
+
 // Returns false on --help.
 bool parse_args(int argc, char** argv, Options* o) {
   for (int i = 1; i < argc; ++i) {
@@ -162,7 +212,11 @@ bool parse_args(int argc, char** argv, Options* o) {
                                              "--q0", "--start-xy", "--elbow", "--qd0", "--duration", "--clock",
                                              "--substeps", "--period-us", "--wait-ready", "--lcm-url",
                                              "--payload-com", "--friction", "--coulomb-smoothing", "--start-pose",
-                                             "--pulley-radius", "--transport", "--iface", "--can", "--dbc"};
+                                             "--pulley-radius", "--transport", "--iface", "--can", "--dbc",
+                                             // sensor model and friction overrides
+                                             "--encoder-counts", "--q-noise-rad", "--qd-noise-rad-s",
+                                             "--tau-noise-nm", "--seed", "--viscous", "--coulomb",
+                                             "--spring-stiffness", "--pivot-viscous"};
     bool known = false;
     for (const char* k : kWithValue) known = known || opt == k;
     if (!known) throw UsageError("unknown argument '" + opt + "'");
@@ -236,6 +290,8 @@ bool parse_args(int argc, char** argv, Options* o) {
       o->can_variant = val;
     } else if (opt == "--dbc") {
       o->dbc = val;
+    } else if (!parse_sensor_option(opt, val, o)) {
+      throw UsageError("unhandled argument '" + opt + "'");
     }
   }
   if (o->robot.empty()) throw UsageError("--robot FILE is required");
@@ -283,7 +339,7 @@ const std::string kChState = "ARM_STATE", kChTruth = "ARM_TRUTH", kChCommand = "
 class Sim {
  public:
   Sim(const Options& o, Plant& plant, const VecN& q0, const VecN& qd0, lcm::LCM& lcm)
-      : o_(o), plant_(plant), n_(plant.n()), lcm_(lcm), q_(q0), qd_(qd0), q0_(q0), qd0_(qd0) {
+      : o_(o), plant_(plant), n_(plant.n()), lcm_(lcm), q_(q0), qd_(qd0), q0_(q0), qd0_(qd0), sensor_(o.sensor, n_) {
     n_steps_ = static_cast<int64_t>(std::ceil(o.duration * 1e6 / o.period_us - 1e-9));
     dt_ = o.period_us * 1e-6;
     m_ = plant.num_inputs();
@@ -485,19 +541,27 @@ class Sim {
     lcm_.publish(channel, buf_.data(), static_cast<unsigned>(n));
   }
 
-  // ARM_TRUTH carries the same values for now; a sensor model will add noise
-  // to ARM_STATE only. Republished states (lockstep retries) skip ARM_TRUTH.
+  // ARM_STATE is the sensed state (sensor model), ARM_TRUTH the exact one.
+  // Republished states (lockstep retries, truth = false) skip ARM_TRUTH and
+  // repeat the same sensed sample, so a retry draws no new noise.
   void publish_state(bool truth) {
     state_.seq = k_;
     state_.t_us = t_us();
+    if (truth) sensor_.sense(q_, qd_, tau_applied_, &q_sensed_, &qd_sensed_, &tau_sensed_);
+    for (int i = 0; i < n_; ++i) {
+      state_.q_rad[i] = q_sensed_(i);
+      state_.qd_rad_s[i] = qd_sensed_(i);
+      state_.tau_applied_nm[i] = tau_sensed_(i);
+    }
+    if (can_) can_->send_state(k_, q_sensed_, qd_sensed_);   // the drives' encoder frames
+    else publish(kChState, state_);
+    if (!truth) return;
     for (int i = 0; i < n_; ++i) {
       state_.q_rad[i] = q_(i);
       state_.qd_rad_s[i] = qd_(i);
       state_.tau_applied_nm[i] = tau_applied_(i);
     }
-    if (can_) can_->send_state(k_, q_, qd_);   // the drives' encoder frames
-    else publish(kChState, state_);
-    if (truth) publish(kChTruth, state_);
+    publish(kChTruth, state_);
   }
 
   void publish_status(bool done) {
@@ -521,6 +585,7 @@ class Sim {
     };
     rcs_sim::Params plant;
     plant_.describe(&plant);
+    sensor_.describe(&plant);
     for (const auto& kv : plant) add(kv.first, kv.second);
     add("substeps", o_.substeps);
     add("period_us", static_cast<double>(o_.period_us));
@@ -570,6 +635,8 @@ class Sim {
   lcm::LCM& lcm_;
   VecN q_, qd_, q0_, qd0_;
   VecN tau_hold_, tau_applied_, answer_, newest_;
+  rcs_sim::SensorModel sensor_;
+  VecN q_sensed_, qd_sensed_, tau_sensed_;
   bool ready_ = false, have_answer_ = false, have_newest_ = false;
   int64_t k_ = 0, n_steps_ = 0;
   double dt_ = 1e-3;
@@ -599,6 +666,10 @@ int main(int argc, char** argv) {
   std::unique_ptr<Plant> plant;
   try {
     plant = rcs_sim::make_plant(o.robot, o.plant);
+    rcs_sim::SensorModel check(o.sensor, plant->n());  // the per-joint counts against the robot
+  } catch (const rcs_sim::OptionError& e) {
+    std::fprintf(stderr, "rcs-sim: %s (see --help)\n", e.what());
+    return kUsage;
   } catch (const std::exception& e) {
     std::fprintf(stderr, "rcs-sim: robot file: %s\n", e.what());
     return kUsage;

@@ -10,6 +10,7 @@
 
 #include <cmath>
 #include <memory>
+#include <random>
 #include <stdexcept>
 #include <string>
 #include <utility>
@@ -33,6 +34,15 @@ struct PlantOptions {
   std::string friction = "toolbox";                  // serial: toolbox | viscous | none
   double coulomb_smoothing = 0.01;                   // serial: rad/s, see SerialPlant
   double pulley_radius = NAN;                        // tendon robot: NAN keeps the robot file's r
+  // Friction and stiffness overrides for identification runs (empty / NAN: the robot file's).
+  std::vector<double> viscous, coulomb;              // arm2: N m s/rad, N m (1 value or 2)
+  double spring_stiffness = NAN;                     // tendon robot: N/m
+  double pivot_viscous = NAN;                        // tendon robot: N m s/rad
+};
+
+// An option that does not fit the robot (reported as a usage error, not a file error).
+struct OptionError : std::invalid_argument {
+  using std::invalid_argument::invalid_argument;
 };
 
 class Plant {
@@ -63,6 +73,8 @@ class Arm2Plant : public Plant {
     // The command line gives the truth of the scenario; the file holds the nominal payload.
     if (!std::isnan(o.payload_mass)) a_.m_t = o.payload_mass;
     if (!std::isnan(o.payload_inertia)) a_.J_t = o.payload_inertia;
+    override2("--viscous", o.viscous, a_.viscous);
+    override2("--coulomb", o.coulomb, a_.coulomb);
   }
   int n() const override { return 2; }
   const std::string& robot() const override { return a_.robot; }
@@ -103,6 +115,16 @@ class Arm2Plant : public Plant {
   }
 
  private:
+  // One value for both joints or one per joint, each >= 0.
+  static void override2(const char* opt, const std::vector<double>& v, double out[2]) {
+    if (v.empty()) return;
+    if (v.size() > 2) throw OptionError(std::string(opt) + " takes 1 or 2 values for the 2-link arm");
+    for (int i = 0; i < 2; ++i) {
+      const double x = v[v.size() == 1 ? 0 : i];
+      if (!(x >= 0) || !std::isfinite(x)) throw OptionError(std::string(opt) + " values must be finite and >= 0");
+      out[i] = x;
+    }
+  }
   rcs::Arm2Model a_;
   PlantOptions o_;
 };
@@ -188,10 +210,10 @@ class SerialPlant : public Plant {
 class TendonPlant : public Plant {
  public:
   TendonPlant(const rcs::RobotFile& file, const PlantOptions& o) : m_(rcs::load_xjoint(file)), o_(o) {
-    if (!std::isnan(o.pulley_radius)) {   // e.g. r = 0, point routing, for the paper's comparison
-      m_.r = o.pulley_radius;
-      rcs::finalize(m_);
-    }
+    if (!std::isnan(o.pulley_radius)) m_.r = o.pulley_radius;   // e.g. r = 0, point routing, for the paper's comparison
+    if (!std::isnan(o.spring_stiffness)) m_.k = o.spring_stiffness;
+    if (!std::isnan(o.pivot_viscous)) m_.fv = o.pivot_viscous;
+    rcs::finalize(m_);
   }
   int n() const override { return m_.n; }
   bool tendon_driven() const override { return true; }
@@ -239,10 +261,66 @@ class TendonPlant : public Plant {
 inline std::unique_ptr<Plant> make_plant(const std::string& path, const PlantOptions& o) {
   const rcs::RobotFile file = rcs::load_robot_file(path);
   const std::string model = file.has("model") ? file.string("model") : "";
+  if ((!o.viscous.empty() || !o.coulomb.empty()) && model != "planar2r")
+    throw OptionError("--viscous/--coulomb are the 2-link arm's (a serial arm takes --friction)");
+  if ((!std::isnan(o.spring_stiffness) || !std::isnan(o.pivot_viscous)) && model != "xjoint")
+    throw OptionError("--spring-stiffness/--pivot-viscous are the tendon robot's");
   if (model == "planar2r") return std::make_unique<Arm2Plant>(file, o);
   if (model == "serial_dh") return std::make_unique<SerialPlant>(file, o);
   if (model == "xjoint") return std::make_unique<TendonPlant>(file, o);
   throw std::runtime_error(path + ": model '" + model + "' has no plant (planar2r, serial_dh or xjoint)");
 }
+
+// ---- Sensor model (identification logs): what ARM_STATE reports; ARM_TRUTH stays exact.
+// q: Gaussian noise, then rounded to the encoder's step 2 pi / counts (link
+// side, per revolution); qd: Gaussian noise (no quantization: a drive's
+// velocity estimate); tau_applied: Gaussian noise (the torque measurement).
+// One std::mt19937_64 from --seed: a run is reproducible draw for draw.
+struct SensorOptions {
+  long long encoder_counts = 0;   // 0: no quantization
+  double q_noise_rad = 0, qd_noise_rad_s = 0;
+  std::vector<double> tau_noise_nm;  // empty: none; 1 value: every joint
+  unsigned long long seed = 1;
+};
+
+class SensorModel {
+ public:
+  SensorModel(const SensorOptions& o, int n) : o_(o), n_(n), rng_(o.seed) {
+    if (!o.tau_noise_nm.empty() && o.tau_noise_nm.size() != 1 && static_cast<int>(o.tau_noise_nm.size()) != n)
+      throw OptionError("--tau-noise-nm has " + std::to_string(o.tau_noise_nm.size()) + " values; the robot has " +
+                        std::to_string(n) + " joints (give 1 or " + std::to_string(n) + ")");
+    tau_sd_ = VecN::Zero(n);
+    for (int j = 0; j < n && !o.tau_noise_nm.empty(); ++j) tau_sd_(j) = o.tau_noise_nm[o.tau_noise_nm.size() == 1 ? 0 : j];
+  }
+  double step_rad() const { return o_.encoder_counts > 0 ? 2.0 * M_PI / static_cast<double>(o_.encoder_counts) : 0.0; }
+  // One sample per joint and quantity, in a fixed order; a zero sigma draws nothing.
+  void sense(const VecN& q, const VecN& qd, const VecN& tau, VecN* qs, VecN* qds, VecN* taus) {
+    *qs = q;
+    *qds = qd;
+    *taus = tau;
+    const double step = step_rad();
+    for (int j = 0; j < n_; ++j) {
+      (*qs)(j) += gauss(o_.q_noise_rad);
+      if (step > 0) (*qs)(j) = step * std::round((*qs)(j) / step);
+      (*qds)(j) += gauss(o_.qd_noise_rad_s);
+      (*taus)(j) += gauss(tau_sd_(j));
+    }
+  }
+  void describe(Params* p) const {
+    p->emplace_back("encoder_counts", static_cast<double>(o_.encoder_counts));
+    p->emplace_back("encoder_step_rad", step_rad());
+    p->emplace_back("q_noise_rad", o_.q_noise_rad);
+    p->emplace_back("qd_noise_rad_s", o_.qd_noise_rad_s);
+    for (int j = 0; j < n_; ++j) p->emplace_back("tau_noise_nm_" + std::to_string(j + 1), tau_sd_(j));
+    p->emplace_back("noise_seed", static_cast<double>(o_.seed));
+  }
+
+ private:
+  double gauss(double sd) { return sd > 0 ? std::normal_distribution<double>(0.0, sd)(rng_) : 0.0; }
+  SensorOptions o_;
+  int n_;
+  VecN tau_sd_;
+  std::mt19937_64 rng_;
+};
 
 }  // namespace rcs_sim

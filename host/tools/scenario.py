@@ -83,11 +83,16 @@ def run(log_path, fw_args, sim_args, build="build", duration_s=4.0, clock="locks
     url = url or lcm_url()
     env = dict(os.environ, LCM_DEFAULT_URL=url)
     robot = str(ROOT / robot) if not Path(robot).is_absolute() else robot
-    logger = subprocess.Popen(["lcm-logger", "-q", "-f", "--lcm-url", url, str(log_path)],
+    # rcs-logger (host/logger): lcm-logger's format without its 30-message
+    # queue, which drops messages of a lockstep run on a busy machine.
+    rcs_logger = build / "bin/rcs-logger"
+    logger_cmd = ([str(rcs_logger), "--quiet", "--lcm-url", url, str(log_path)] if rcs_logger.exists()
+                  else ["lcm-logger", "-q", "-f", "--lcm-url", url, str(log_path)])
+    logger = subprocess.Popen(logger_cmd,
                               env=env, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE)
     try:
         if not _wait_logger(url, log_path, 10.0):
-            raise RunError("lcm-logger did not start (nothing logged after 10 s)")
+            raise RunError(f"{logger_cmd[0]} did not start (nothing logged after 10 s)")
         fw_cmd = [str(build / "bin/rcs-fw"), "--robot", robot, "--clock", clock,
                   "--duration", str(duration_s), "--lcm-url", url] + list(fw_args)
         sim_cmd = [str(build / "bin/rcs-sim"), "--robot", robot, "--clock", clock,
@@ -167,3 +172,145 @@ def run_tendon_open_loop(log_path, pulley_radius_m=None, build="build", duration
     sim = [] if pulley_radius_m is None else ["--pulley-radius", repr(float(pulley_radius_m))]
     return run(log_path, ["--controller", "tendon_open_loop", "--tensions", tensions], sim, build=build,
                duration_s=duration_s, robot="host/robots/xjoint2.robot")
+
+
+# Excitation runs for parameter identification (issue 6): the firmware plays a
+# Fourier excitation (host/robots/*.exc, --trajectory fourier) and the
+# simulator starts at rest at its q(0), with sensors and friction as asked.
+def read_excitation(path):
+    """The .exc file as a dict (the robot-file syntax: `key = number`,
+    `key = [..]`, `key = word`, `#` comments); a/b as per-series lists."""
+    d = {}
+    for line_no, line in enumerate(Path(path).read_text().splitlines(), 1):
+        line = line.split("#", 1)[0].strip()
+        if not line:
+            continue
+        key, sep, val = (s.strip() for s in line.partition("="))
+        if not sep or not key:
+            raise ValueError(f"{path}:{line_no}: expected key = value")
+        if val.startswith("["):
+            d[key] = [float(x) for x in val.strip("[]").split(",") if x.strip()]
+        else:
+            try:
+                d[key] = float(val)
+            except ValueError:
+                d[key] = val
+    n, h = int(d["num_joints"]), int(d["harmonics"])
+    for k in ("fourier_a", "fourier_b"):
+        if len(d[k]) != n * h:
+            raise ValueError(f"{path}: {k} has {len(d[k])} values, expected {n * h}")
+    d["a"] = [d["fourier_a"][j * h:(j + 1) * h] for j in range(n)]
+    d["b"] = [d["fourier_b"][j * h:(j + 1) * h] for j in range(n)]
+    return d
+
+
+def excitation_eval(exc, t_s):
+    """(q, qd, qdd) of the series at time t_s (lists, one entry per series)."""
+    import math
+    wf = 2 * math.pi * exc["base_frequency_hz"]
+    q, qd, qdd = [], [], []
+    for j, (a, b) in enumerate(zip(exc["a"], exc["b"])):
+        x, v, acc = exc["q0"][j], 0.0, 0.0
+        for l, (al, bl) in enumerate(zip(a, b), 1):
+            s, c = math.sin(l * wf * t_s), math.cos(l * wf * t_s)
+            x += (al * s - bl * c) / (l * wf)
+            v += al * c + bl * s
+            acc += l * wf * (bl * c - al * s)
+        q.append(x)
+        qd.append(v)
+        qdd.append(acc)
+    return q, qd, qdd
+
+
+def excitation_start(path):
+    """q(0) of a joint excitation (where the plant must start, at rest)."""
+    return excitation_eval(read_excitation(path), 0.0)[0]
+
+
+def excitation_period_s(path):
+    return 1.0 / read_excitation(path)["base_frequency_hz"]
+
+
+# Controller settings for tracking an excitation, per robot file name.
+EXCITATION_FW = {
+    "arm2": ["--controller", "smc_pi_sat", "--C", "5,5", "--phi", "0.5,0.5", "--ki", "75,75"],
+    # PI-sat tracks the excitation to ~4e-4 rad; ctc's model lacks the toolbox friction (~1e-2 rad)
+    "puma560": ["--controller", "smc_pi_sat", "--C", "10", "--phi", "0.05", "--ki", "20"],
+    "xjoint2": ["--controller", "tendon_open_loop"],
+}
+
+
+def run_excitation(log_path, excitation, robot="host/robots/arm2.robot", cycles=1, duration_s=None,
+                   build="build", fw_extra=(), sim_extra=(), clock="lockstep", fw_env=None, timeout_s=300):
+    """One excitation run: rcs-fw --trajectory fourier --excitation FILE, rcs-sim
+    from rest at q(0) (arms; the tendon robot starts at alpha = 0). sim_extra
+    carries the sensor/friction options (--encoder-counts, --tau-noise-nm, ..).
+    Returns run()'s dict plus the excitation's start q and duration."""
+    excitation = Path(excitation) if Path(excitation).is_absolute() else ROOT / excitation
+    exc = read_excitation(excitation)
+    period = 1.0 / exc["base_frequency_hz"]
+    duration_s = cycles * period if duration_s is None else duration_s
+    name = Path(robot).stem
+    fw_args = list(EXCITATION_FW.get(name, [])) + ["--trajectory", "fourier", "--excitation", str(excitation),
+                                                  "--cycles", str(int(cycles))] + list(fw_extra)
+    sim_args = list(sim_extra)
+    q_start = None
+    if exc.get("kind", "joint") == "joint":
+        q_start = excitation_eval(exc, 0.0)[0]
+        sim_args = ["--q0", ",".join(repr(x) for x in q_start)] + sim_args
+    res = run(log_path, fw_args, sim_args, build=build, duration_s=duration_s, clock=clock, robot=robot,
+              fw_env=fw_env, timeout_s=timeout_s)
+    res.update(q_start=q_start, duration_s=duration_s, excitation=str(excitation))
+    return res
+
+
+# `make ident-record`: the identification logs, each a training run and a
+# held-out validation run (another excitation and another noise seed).
+ARM2_IDENT_SIM = ["--viscous", "0.005,0.003", "--coulomb", "0.02,0.01", "--encoder-counts", "16384",
+                  "--tau-noise-nm", "0.01"]
+ARM2_PAYLOAD_SIM = ["--payload-mass", "0.147", "--payload-inertia", "0.0005"]
+PUMA_IDENT_SIM = ["--friction", "toolbox", "--encoder-counts", "16384", "--tau-noise-nm", "0.2,0.2,0.2,0.05,0.05,0.05"]
+TENDON_IDENT_SIM = ["--q-noise-rad", "1e-4", "--qd-noise-rad-s", "1e-3", "--tau-noise-nm", "1e-4"]
+IDENT_RUNS = [
+    # name, robot, excitation, cycles, sim options
+    ("arm2", "arm2", "arm2_excitation", 2, ARM2_IDENT_SIM),
+    ("arm2_payload", "arm2", "arm2_excitation", 2, ARM2_IDENT_SIM + ARM2_PAYLOAD_SIM),
+    ("puma560", "puma560", "puma560_excitation", 2, PUMA_IDENT_SIM),
+    ("xjoint2", "xjoint2", "xjoint2_excitation", 2, TENDON_IDENT_SIM),
+]
+
+
+def record_ident_logs(out_dir, build="build", progress=print):
+    """Records out_dir/NAME_train.lcmlog and NAME_val.lcmlog for every run of
+    IDENT_RUNS and out_dir/manifest.json (what each log is). Returns 0, or 1
+    naming the first run that failed."""
+    import json
+    out_dir = Path(out_dir) if Path(out_dir).is_absolute() else ROOT / out_dir
+    out_dir.mkdir(parents=True, exist_ok=True)
+    warn = check_rmem_max()
+    if warn:
+        progress(f"ident-record: note: {warn}")
+    manifest = []
+    jobs = [(name, robot, exc, cycles, sim, part) for name, robot, exc, cycles, sim in IDENT_RUNS
+            for part in ("train", "val")]
+    for i, (name, robot, exc, cycles, sim, part) in enumerate(jobs, 1):
+        exc_file = f"host/robots/{exc}{'_val' if part == 'val' else ''}.exc"
+        seed = "1" if part == "train" else "2"
+        cyc = cycles if part == "train" else 1
+        log = out_dir / f"{name}_{part}.lcmlog"
+        progress(f"ident-record [{i}/{len(jobs)}] {log.name}: {exc_file} x {cyc}, sim {' '.join(sim)} --seed {seed}")
+        t0 = time.monotonic()
+        res = run_excitation(log, exc_file, robot=f"host/robots/{robot}.robot", cycles=cyc, build=build,
+                             sim_extra=list(sim) + ["--seed", seed])
+        if res["fw_rc"] != 0 or res["sim_rc"] != 0:
+            progress(f"ident-record: {log.name} failed (rcs-fw {res['fw_rc']}, rcs-sim {res['sim_rc']}):\n"
+                     f"{res['fw_stderr']}{res['sim_stderr']}")
+            return 1
+        progress(f"ident-record   {res['duration_s']:g} plant s in {time.monotonic() - t0:.1f} s, "
+                 f"{log.stat().st_size / 1e6:.1f} MB")
+        manifest.append({"log": log.name, "robot": robot, "part": part, "excitation": exc_file, "cycles": cyc,
+                         "duration_s": res["duration_s"], "q_start_rad": res["q_start"],
+                         "sim_args": res["sim_cmd"][1:], "fw_args": res["fw_cmd"][1:]})
+    (out_dir / "manifest.json").write_text(json.dumps(manifest, indent=1) + "\n")
+    progress(f"ident-record: {len(jobs)} logs and manifest.json in {out_dir}")
+    return 0

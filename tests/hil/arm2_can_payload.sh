@@ -1,12 +1,14 @@
 # HIL payload (runs inside the VM, busybox sh, cwd /hil): the SMC paper's
 # 2-link scenario with PI-sat, firmware and simulator over a real vcan0 (CAN FD
 # frames of rcs.dbc), everything else on LCM on the VM's loopback, recorded by
-# lcm-logger; the log comes back gzip+base64 between LOG-BEGIN and LOG-END, and
+# rcs-logger; the log comes back gzip+base64 between LOG-BEGIN and LOG-END, and
 # (when bin/candump is there) `candump -L vcan0` of the bus between CANDUMP-BEGIN/END.
 set -e
 cd /hil
 export LCM_DEFAULT_URL="udpm://239.255.76.67:7667?ttl=0&recv_buf_size=4194304"
-bin/lcm-logger -q -f /tmp/run.lcmlog &
+# the logger keeps every message only if the kernel grants its receive buffer
+echo 4194304 > /proc/sys/net/core/rmem_max
+bin/rcs-logger --quiet /tmp/run.lcmlog &
 LG=$!
 if [ -x bin/candump ]; then bin/candump -L vcan0 > /tmp/can.log & CD=$!; fi
 sleep 0.5

@@ -28,3 +28,11 @@ hil-vm-test: $(HIL_BIN)/can_roundtrip
 # `make test` runs the harness's pytest checks too (tests/run_tests.py), so the
 # VM's boot and vcan0 are checked on every CI run.
 TEST_BINS += $(HIL_BIN)/can_roundtrip
+
+# can_inject: bad frames against a running rcs-fw over CAN (acceptance 3 of
+# issue 5), built on the firmware core's codec.
+$(HIL_BIN)/can_inject: $(HIL_DIR)/can_inject.c $(LIB_FW_CORE)
+	@mkdir -p $(@D)
+	$(CC) $(CFLAGS) -Ifirmware/core -o $@ $< $(LIB_FW_CORE) -lm $(LDFLAGS)
+
+TEST_BINS += $(HIL_BIN)/can_inject

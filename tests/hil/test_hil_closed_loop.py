@@ -19,7 +19,7 @@ from test_vm_smoke import BUILD, ENV  # noqa: E402
 
 def run_in_vm(tmp_path, payload="arm2_can_payload.sh", extra=()):
     cmd = [str(ROOT / "tests/hil/vm.sh"), "run", "--payload", str(ROOT / "tests/hil" / payload),
-           "--bin", str(BUILD / "bin/rcs-fw"), "--bin", str(BUILD / "bin/rcs-sim"), "--bin", "/usr/bin/lcm-logger",
+           "--bin", str(BUILD / "bin/rcs-fw"), "--bin", str(BUILD / "bin/rcs-sim"), "--bin", str(BUILD / "bin/rcs-logger"),
            *extra,
            "--file", f"{ROOT / 'host/robots'}:/hil/host/robots", "--file", f"{ROOT / 'firmware/can/rcs.dbc'}:/hil/rcs.dbc",
            "--timeout", "150"]

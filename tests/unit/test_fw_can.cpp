@@ -378,6 +378,26 @@ TEST_F(Rx, CounterSkippedIsReportedAndTheNewestStateUsed)
     EXPECT_EQ(feed(5), FW_CAN_READY);
 }
 
+TEST_F(Rx, CounterBehindTheLastSetIsStaleAndRejected)
+{
+    EXPECT_EQ(feed(10), FW_CAN_READY);
+    // A state from 1 and 7 ticks ago (counter step 15 and 9): stale, rejected.
+    EXPECT_EQ(feed(9), 100 + FW_CAN_E_STALE);
+    EXPECT_EQ(feed(3), 100 + FW_CAN_E_STALE);
+    EXPECT_EQ(rx.stale, 2);
+    EXPECT_EQ(rx.collecting, 0);
+    // Up to 7 lost states (step 8) are still new data.
+    EXPECT_EQ(feed(18), FW_CAN_READY | FW_CAN_SKIPPED);
+    EXPECT_EQ(out.seq, 18);
+    EXPECT_EQ(rx.missed, 7);
+    // 8 lost (step 9) cannot be told from a stale state: refused until the
+    // counter comes round into the window, then unwrapped 16 short.
+    EXPECT_EQ(feed(27), 100 + FW_CAN_E_STALE);
+    EXPECT_EQ(feed(34), 100 + FW_CAN_E_REPEATED);
+    EXPECT_EQ(feed(35), FW_CAN_READY);
+    EXPECT_EQ(out.seq, 35 - 16);
+}
+
 TEST_F(Rx, SeqUnwrapsThroughTheCounterWrap)
 {
     for (int64_t s = 13; s < 40; ++s) {
