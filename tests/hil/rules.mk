@@ -36,3 +36,5 @@ $(HIL_BIN)/can_inject: $(HIL_DIR)/can_inject.c $(LIB_FW_CORE)
 	$(CC) $(CFLAGS) -Ifirmware/core -o $@ $< $(LIB_FW_CORE) -lm $(LDFLAGS)
 
 TEST_BINS += $(HIL_BIN)/can_inject
+# (tests: $(TEST_BINS) in tests/rules.mk is read before this file.)
+tests: $(HIL_BIN)/can_inject $(BIN)/rcs-logger

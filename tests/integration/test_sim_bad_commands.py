@@ -54,7 +54,13 @@ def run_plant(build, bad_every):
                     rejected_sent += 1
             peer.publish("ARM_COMMAND", command(s.seq))
     out, err = sim.communicate(timeout=10)
-    statuses += [sim_status_t.decode(d) for ch, d in peer.receive(0.2) if ch == "SIM_STATUS"]
+    # what was still on its way when the simulator exited (a loaded machine)
+    for ch, data in peer.receive(0.2):
+        if ch == "SIM_STATUS":
+            statuses.append(sim_status_t.decode(data))
+        elif ch == "ARM_STATE":
+            s = arm_state_t.decode(data)
+            states.setdefault(s.seq, s)
     peer.close()
     assert sim.returncode == 0, err
     return states, statuses[-1], rejected_sent
