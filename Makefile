@@ -42,12 +42,14 @@ include lcmtypes/rules.mk
 include firmware/rules.mk
 include firmware/can/rules.mk
 include host/rules.mk
+include identification/rules.mk
 include tests/rules.mk
 include tests/hil/rules.mk
 include host/bench/bench.mk
 include host/tools/ident.mk
+include tests/fuzz/rules.mk
 
-.PHONY: all deps run test bench clean hil
+.PHONY: all deps run test bench clean hil fuzz fuzz-ci
 all: $(ALL_TARGETS)
 
 # Installs what is missing when root, otherwise prints the exact command.

@@ -1,6 +1,9 @@
 #!/usr/bin/env python3
 """Runs the whole suite: every gtest binary build/bin/test_* and the pytest
-integration tests, then prints one closing line 'N passed, N failed'."""
+integration tests, and with --stages also the sanitizer stage (the gtest
+binaries built with ASan + UBSan into build-asan, one entry per binary) and
+the fuzz stage (each libFuzzer target of tests/fuzz for 30 s, one entry per
+target); prints one closing line 'N passed, N failed'."""
 import argparse
 import os
 import re
@@ -16,10 +19,44 @@ def main():
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--build", default="build")
     ap.add_argument("-k", default=None, help="pytest -k expression (integration tests only)")
+    ap.add_argument("--stages", default=",".join(DEFAULT_STAGES),
+                    help="comma-separated, in this order: " + ", ".join(STAGES)
+                    + " (default: " + ",".join(DEFAULT_STAGES) + "; .ci/run adds asan,fuzz)")
+    ap.add_argument("--asan-build", default=None, help="build folder of the asan stage (default: BUILD-asan)")
+    ap.add_argument("--fuzz-seconds", type=int, default=30, help="run time of each fuzz target")
     a = ap.parse_args()
     build = (ROOT / a.build) if not Path(a.build).is_absolute() else Path(a.build)
+    stages = [x for x in a.stages.split(",") if x]
+    unknown = set(stages) - set(STAGES)
+    if unknown:
+        ap.error(f"unknown stages {sorted(unknown)}")
     passed = failed = 0
     t0 = time.monotonic()
+    if "unit" in stages:
+        n_pass, n_fail = run_gtests(build)
+        passed += n_pass
+        failed += n_fail
+    if "integration" in stages:
+        n_pass, n_fail = run_integration(build, a.k)
+        passed += n_pass
+        failed += n_fail
+    # After the normal suite, so they do not slow it down.
+    if "asan" in stages:
+        asan = Path(a.asan_build) if a.asan_build else Path(str(build) + "-asan")
+        n_pass, n_fail = run_asan(build, asan if asan.is_absolute() else ROOT / asan)
+        passed += n_pass
+        failed += n_fail
+    if "fuzz" in stages:
+        n_pass, n_fail = run_fuzz(build, a.fuzz_seconds)
+        passed += n_pass
+        failed += n_fail
+    print(f"suite time {time.monotonic() - t0:.0f} s")
+    print(f"{passed} passed, {failed} failed")
+    return 1 if failed or passed == 0 else 0
+
+
+def run_gtests(build):
+    passed = failed = 0
     for exe in sorted((build / "bin").glob("test_*")):
         print(f"== {exe.name}", flush=True)
         p = subprocess.run([str(exe)], capture_output=True, text=True)
@@ -32,12 +69,17 @@ def main():
         if p.returncode != 0:
             print(p.stdout[-6000:], p.stderr[-2000:])
         print(f"   {n_pass} passed, {n_fail} failed", flush=True)
+    return passed, failed
+
+
+def run_integration(build, k):
+    passed = failed = 0
     print("== integration (pytest)", flush=True)
     env = dict(os.environ, RCS_BUILD=str(build), PYTHONDONTWRITEBYTECODE="1")
     cmd = [sys.executable, "-m", "pytest", "-q", "-p", "no:cacheprovider", str(ROOT / "tests/integration"),
            str(ROOT / "tests/hil")]
-    if a.k:
-        cmd += ["-k", a.k]
+    if k:
+        cmd += ["-k", k]
     p = subprocess.run(cmd, env=env, capture_output=True, text=True)
     print(p.stdout[-20000:], p.stderr[-4000:])
     m = re.search(r"(\d+) passed", p.stdout)
@@ -48,10 +90,79 @@ def main():
     if p.returncode != 0 and n_fail == 0:
         n_fail = 1
     failed += n_fail
-    print(f"suite time {time.monotonic() - t0:.0f} s")
-    print(f"{passed} passed, {failed} failed")
-    return 1 if failed or passed == 0 else 0
+    return passed, failed
 
+
+def rel(path):
+    """path relative to the repo when inside it, as the Makefile's BUILD is."""
+    try:
+        return str(path.relative_to(ROOT))
+    except ValueError:
+        return str(path)
+
+
+def make(build, *args):
+    """Runs make on tests/fuzz/rules.mk targets (its own make: no jobserver of a parent make)."""
+    env = {k: v for k, v in os.environ.items() if k not in ("MAKEFLAGS", "MFLAGS", "MAKELEVEL")}
+    jobs = str(os.cpu_count() or 2)
+    p = subprocess.run(["make", "--no-print-directory", "-C", str(ROOT), f"-j{jobs}", f"BUILD={rel(build)}", *args],
+                       env=env, capture_output=True, text=True)
+    if p.returncode != 0:
+        print(p.stdout[-6000:], p.stderr[-4000:])
+    return p.returncode == 0
+
+
+def run_asan(build, asan):
+    """The gtest binaries built with ASan + UBSan (make asan-build): one entry each."""
+    t0 = time.monotonic()
+    print(f"== asan: building into {asan}", flush=True)
+    if not make(build, "asan-build", f"ASAN_BUILD={rel(asan)}"):
+        print("   asan build FAILED")
+        return 0, 1
+    print(f"   built in {time.monotonic() - t0:.0f} s", flush=True)
+    env = dict(os.environ, ASAN_OPTIONS="detect_leaks=1:abort_on_error=0:strict_string_checks=1",
+               UBSAN_OPTIONS="print_stacktrace=1:halt_on_error=1")
+    passed = failed = 0
+    for exe in sorted((asan / "bin").glob("test_*")):
+        t1 = time.monotonic()
+        p = subprocess.run([str(exe)], capture_output=True, text=True, env=env)
+        sanitizer = "Sanitizer" in p.stderr or "runtime error:" in p.stderr
+        ok = p.returncode == 0 and not sanitizer
+        print(f"== asan {exe.name}: {'ok' if ok else 'FAILED'} ({time.monotonic() - t1:.0f} s)", flush=True)
+        if not ok:
+            print(p.stdout[-4000:], p.stderr[-6000:])
+        passed += ok
+        failed += not ok
+    print(f"   asan stage {time.monotonic() - t0:.0f} s", flush=True)
+    return passed, failed
+
+
+def run_fuzz(build, seconds):
+    """Each libFuzzer target for `seconds` (tests/fuzz/run.sh): one entry each."""
+    t0 = time.monotonic()
+    print("== fuzz: building", flush=True)
+    if not make(build, "fuzz-build"):
+        print("   fuzz build FAILED (clang-14 and libclang-rt-14-dev installed? make deps)")
+        return 0, 1
+    print(f"   built in {time.monotonic() - t0:.0f} s", flush=True)
+    fuzz_dir = build / "fuzz"
+    passed = failed = 0
+    for exe in sorted(fuzz_dir.glob("fuzz_*")):
+        if not os.access(exe, os.X_OK) or exe.suffix:
+            continue
+        p = subprocess.run([str(ROOT / "tests/fuzz/run.sh"), str(fuzz_dir), exe.name, str(seconds)],
+                           capture_output=True, text=True)
+        print("== " + p.stdout.strip()[-8000:], flush=True)
+        passed += p.returncode == 0
+        failed += p.returncode != 0
+    print(f"   fuzz stage {time.monotonic() - t0:.0f} s", flush=True)
+    return passed, failed
+
+
+STAGES = ("unit", "integration", "asan", "fuzz")
+# `make test` runs these; CI (.ci/run) runs the sanitizer and fuzz stages after
+# it, which keeps `make test` itself well inside its 20 minutes on 2 cores.
+DEFAULT_STAGES = ("unit", "integration")
 
 if __name__ == "__main__":
     sys.exit(main())

@@ -1,0 +1,363 @@
+// rcs-ident: identification of friction and inertial parameters from LCM logs
+// of a run (issue 6). Subcommands: identify, excite, synth; see kHelp.
+// Exit codes: 0 done, 1 bad input (log, robot file, excitation) or a failed
+// fit, 2 bad command line.
+#include <chrono>
+#include <cerrno>
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
+#include <map>
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+#include "rcs/robot_file.hpp"
+#include "rcs/serial_link.hpp"
+#include "rcs_ident/excitation.hpp"
+#include "rcs_ident/identify.hpp"
+#include "rcs_ident/lcm_log.hpp"
+#include "rcs_ident/output.hpp"
+#include "rcs_ident/signals.hpp"
+#include "rcs_ident/synth.hpp"
+
+using namespace rcs_ident;
+
+namespace {
+
+const char kHelp[] =
+    "usage: rcs-ident identify --robot FILE --log LOG [options]\n"
+    "       rcs-ident excite --robot FILE --harmonics H --base-frequency-hz F --out FILE.exc [options]\n"
+    "       rcs-ident synth --robot FILE --excitation FILE.exc --out LOG [options]\n"
+    "Identifies a robot's friction and inertial parameters from an LCM log (lcm-logger format) of a run\n"
+    "of the 2-link arm (planar2r), a serial-link arm (serial_dh, the Puma 560) or the X-joint tendon robot.\n"
+    "\n"
+    "identify:\n"
+    "  --robot FILE              robot file of the model (host/robots/*.robot; its geometry is trusted)\n"
+    "  --log LOG                 the run to fit\n"
+    "  --validate LOG            a held-out run: predicted vs measured torque RMS per joint\n"
+    "  --mode base|payload|tendon  base: every base parameter (regrouped, by QR of the regressor) and\n"
+    "                            friction; payload (arm2): m_t, J_t and friction, links from the file;\n"
+    "                            tendon: k and f_v (default: tendon for xjoint, else base)\n"
+    "  --state-channel NAME      arm_state_t channel (default ARM_STATE)\n"
+    "  --torque-source state|command|tension  the torque over [t_{k-1}, t_k]: tau_applied_nm of state k\n"
+    "                            (default for arms), the arm_command_t answering state k-1 on --command-channel\n"
+    "                            (default ARM_COMMAND), or for the tendon robot (its default) Z(q) times the\n"
+    "                            tensions of the tendon_command_t answering state k-1 (TENDON_COMMAND)\n"
+    "  --cutoff-hz F             zero-phase Butterworth cutoff of q and tau (default 10)\n"
+    "  --decimate D              keep every D-th filtered sample (default fs / (2 F))\n"
+    "  --reversal-guard S        leave out joint j's rows within S s of its velocity reversals (default 1/F)\n"
+    "  --coulomb-vel-scale V     rad/s, tanh(qd / V) Coulomb smoothing (default: arm2 the file's, else 0.01)\n"
+    "  --stribeck-vel V          rad/s, adds a Stribeck term fs exp(-(qd/V)^2) tanh(qd/Vs) per joint\n"
+    "  --loss none|huber|cauchy  robust loss (default none), --loss-scale S in noise sigmas (default 3)\n"
+    "  --physical                bounds: masses, inertias, friction >= 0 (Tc- <= 0) where a parameter is one\n"
+    "  --out-robot FILE          the identified robot file (same format as the input)\n"
+    "  --report PREFIX           writes PREFIX.txt and PREFIX.json (default: the text on stdout)\n"
+    "  --quiet                   no progress on stderr\n"
+    "\n"
+    "excite: a periodic Fourier-series excitation (Swevers) minimizing the condition number of the base\n"
+    "regressor within q_min_rad/q_max_rad (minus --margin of the range), qd_max_rad_s and --qdd-max;\n"
+    "it starts at rest (qd(0) = qdd(0) = 0). Tendon robot: tensions within [--f-min, --f-max] N.\n"
+    "  --harmonics H (default 5) --base-frequency-hz F (default 0.1) --qdd-max A rad/s^2 (default 1.25/s times\n"
+    "  qd_max_rad_s per joint) --margin M (default 0.05) --f-min N (default 5) --f-max N (default 40) --iterations N\n"
+    "  (default 3000) --seed S --out FILE.exc\n"
+    "\n"
+    "synth: a synthetic run with known truth (the host model, RK4, 1 kHz zero-order hold) as an LCM log:\n"
+    "  --duration S (default 20) --encoder-counts N (default 0: none) --tau-noise-rel R (of each joint's\n"
+    "  torque RMS, default 0) --q-noise-rad S --seed S --out LOG\n"
+    "\n"
+    "Exit: 0 done, 1 bad input or failed fit, 2 bad command line.\n";
+
+struct UsageError : std::runtime_error {
+  using std::runtime_error::runtime_error;
+};
+
+double to_double(const std::string& opt, const std::string& s) {
+  errno = 0;
+  char* end = nullptr;
+  const double v = std::strtod(s.c_str(), &end);
+  if (s.empty() || *end != '\0' || errno == ERANGE || !std::isfinite(v))
+    throw UsageError(opt + ": '" + s + "' is not a finite number");
+  return v;
+}
+
+long to_long(const std::string& opt, const std::string& s, long lo, long hi) {
+  errno = 0;
+  char* end = nullptr;
+  const long v = std::strtol(s.c_str(), &end, 10);
+  if (s.empty() || *end != '\0' || errno == ERANGE || v < lo || v > hi)
+    throw UsageError(opt + ": '" + s + "' must be an integer in [" + std::to_string(lo) + ", " + std::to_string(hi) + "]");
+  return v;
+}
+
+struct Args {
+  std::map<std::string, std::string> kv;
+  bool has(const std::string& k) const { return kv.count(k) != 0; }
+  std::string get(const std::string& k, const std::string& def = "") const {
+    auto it = kv.find(k);
+    return it == kv.end() ? def : it->second;
+  }
+  std::string need(const std::string& k) const {
+    if (!has(k)) throw UsageError(k + " is required");
+    return get(k);
+  }
+};
+
+Args parse(int argc, char** argv, int first, const std::vector<std::string>& with_value,
+           const std::vector<std::string>& flags) {
+  Args a;
+  for (int i = first; i < argc; ++i) {
+    std::string opt = argv[i], val;
+    bool inline_val = false;
+    if (opt.rfind("--", 0) == 0 && opt.find('=') != std::string::npos) {
+      val = opt.substr(opt.find('=') + 1);
+      opt = opt.substr(0, opt.find('='));
+      inline_val = true;
+    }
+    bool is_flag = false, is_val = false;
+    for (const auto& f : flags) is_flag = is_flag || f == opt;
+    for (const auto& f : with_value) is_val = is_val || f == opt;
+    if (is_flag) {
+      if (inline_val) throw UsageError(opt + " takes no value");
+      a.kv[opt] = "1";
+      continue;
+    }
+    if (!is_val) throw UsageError("unknown argument '" + opt + "'");
+    if (!inline_val) {
+      if (i + 1 >= argc) throw UsageError(opt + " needs a value");
+      val = argv[++i];
+    }
+    a.kv[opt] = val;
+  }
+  return a;
+}
+
+double seconds_since(std::chrono::steady_clock::time_point t0) {
+  return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+}
+
+int cmd_identify(int argc, char** argv) {
+  const Args a = parse(argc, argv, 2,
+                       {"--robot", "--log", "--validate", "--mode", "--state-channel", "--command-channel",
+                        "--torque-source", "--cutoff-hz", "--decimate", "--reversal-guard", "--coulomb-vel-scale", "--stribeck-vel",
+                        "--loss", "--loss-scale", "--out-robot", "--report"},
+                       {"--physical", "--quiet"});
+  const auto t0 = std::chrono::steady_clock::now();
+  const bool quiet = a.has("--quiet");
+  auto progress = [&](const std::string& s) {
+    if (!quiet) std::fprintf(stderr, "rcs-ident: %s (%.2f s)\n", s.c_str(), seconds_since(t0));
+  };
+  ModelOptions mo;
+  if (a.has("--coulomb-vel-scale")) {
+    mo.coulomb_vel_scale = to_double("--coulomb-vel-scale", a.get("--coulomb-vel-scale"));
+    if (!(mo.coulomb_vel_scale > 0)) throw UsageError("--coulomb-vel-scale must be > 0");
+  }
+  if (a.has("--stribeck-vel")) {
+    mo.stribeck_vel = to_double("--stribeck-vel", a.get("--stribeck-vel"));
+    if (!(mo.stribeck_vel > 0)) throw UsageError("--stribeck-vel must be > 0");
+  }
+  const std::string robot_path = a.need("--robot"), log_path = a.need("--log");
+  const IdentModel m = IdentModel::load(robot_path, mo);
+  ReadOptions ro;
+  FilterOptions fo;
+  m.configure(&ro, &fo);
+  ro.state_channel = a.get("--state-channel", ro.state_channel);
+  ro.torque_source = a.get("--torque-source", ro.torque_source);
+  if (ro.torque_source != "state" && ro.torque_source != "command" && ro.torque_source != "tension")
+    throw UsageError("--torque-source must be state, command or tension");
+  if (ro.torque_source == "tension" && m.kind() != ModelKind::Tendon)
+    throw UsageError("--torque-source tension is for the tendon robot");
+  if (ro.torque_source == "command" && m.kind() == ModelKind::Tendon)
+    throw UsageError("--torque-source command is for the arms (the tendon robot: tension)");
+  if (ro.torque_source == "command") ro.command_channel = "ARM_COMMAND";
+  if (ro.torque_source == "tension") ro.command_channel = "TENDON_COMMAND";
+  ro.command_channel = a.get("--command-channel", ro.command_channel);
+  if (a.has("--cutoff-hz")) fo.cutoff_hz = to_double("--cutoff-hz", a.get("--cutoff-hz"));
+  if (!(fo.cutoff_hz > 0)) throw UsageError("--cutoff-hz must be > 0");
+  if (a.has("--reversal-guard")) {
+    fo.reversal_guard_s = to_double("--reversal-guard", a.get("--reversal-guard"));
+    if (fo.reversal_guard_s < 0) throw UsageError("--reversal-guard must be >= 0");
+  }
+  if (a.has("--decimate")) fo.decimate = static_cast<int>(to_long("--decimate", a.get("--decimate"), 1, 100000));
+  SolveOptions so;
+  so.loss = a.get("--loss", "none");
+  if (so.loss != "none" && so.loss != "huber" && so.loss != "cauchy") throw UsageError("--loss must be none, huber or cauchy");
+  if (a.has("--loss-scale")) so.loss_scale = to_double("--loss-scale", a.get("--loss-scale"));
+  if (!(so.loss_scale > 0)) throw UsageError("--loss-scale must be > 0");
+  so.physical = a.has("--physical");
+  so.progress = !quiet;
+
+  std::string mode = a.get("--mode", m.kind() == ModelKind::Tendon ? "tendon" : "base");
+  Parametrization par;
+  if (mode == "base" && m.kind() != ModelKind::Tendon) par = base_parametrization(m);
+  else if (mode == "payload") par = payload_parametrization(m);
+  else if (mode == "tendon") par = tendon_parametrization(m);
+  else throw UsageError("--mode " + mode + " does not fit robot " + m.robot() + " (base|payload for arms, tendon for xjoint)");
+  progress("model " + m.robot() + ", " + std::to_string(par.names.size()) + " parameters (" + mode + ")");
+
+  const RunLog run = read_run_file(log_path, m.n(), ro);
+  progress("read " + std::to_string(run.states) + " states, " + std::to_string(run.gaps.size()) + " gaps");
+  for (const Gap& g : run.gaps)
+    if (!quiet)
+      std::fprintf(stderr, "rcs-ident: %s: gap in %s: seq %lld -> %lld (t %.4f -> %.4f s), segments fitted apart\n",
+                   log_path.c_str(), ro.state_channel.c_str(), static_cast<long long>(g.seq_before),
+                   static_cast<long long>(g.seq_after), g.t_before, g.t_after);
+  const Samples s = process_run(run, fo);
+  const int D = fo.decimate > 0 ? fo.decimate : std::max(1, static_cast<int>(std::floor(1.0 / run.dt / (2 * fo.cutoff_hz))));
+  const double read_s = seconds_since(t0);
+  progress("filtered: " + std::to_string(s.t.size()) + " samples");
+  const Estimate e = identify(m, par, s, so);
+  progress("fit done: " + e.termination);
+
+  Validation v;
+  RunLog vrun;
+  Samples vs;
+  const bool have_val = a.has("--validate");
+  if (have_val) {
+    vrun = read_run_file(a.get("--validate"), m.n(), ro);
+    vs = process_run(vrun, fo);
+    v = validate(m, par, e.x, vs);
+    progress("validated on " + a.get("--validate"));
+  }
+  ReportInput r;
+  r.robot_file = robot_path;
+  r.log = log_path;
+  r.validation_log = a.get("--validate");
+  r.model = &m;
+  r.par = &par;
+  r.est = &e;
+  r.run = &run;
+  r.samples = &s;
+  r.validation = have_val ? &v : nullptr;
+  r.cutoff_hz = fo.cutoff_hz;
+  r.decimate = D;
+  r.loss = so.loss;
+  r.torque_source = ro.torque_source;
+  r.read_s = read_s;
+  if (!e.covariance_ok) r.notes.push_back("ceres::Covariance failed: standard deviations unavailable");
+  if (a.has("--out-robot")) {
+    const RobotFileUpdate u = robot_file_update(m, par, e.x);
+    r.notes.insert(r.notes.end(), u.notes.begin(), u.notes.end());
+    const std::string text = rewrite_robot_file(read_text_file(robot_path), u,
+                                                "Identified by rcs-ident (mode " + mode + ") from " + log_path +
+                                                    "; see the report for the standard deviations.");
+    // It must load as the input does (the simulator's and the firmware's parser).
+    try {
+      const rcs::RobotFile f = rcs::RobotFile::parse(text, a.get("--out-robot"));
+      if (m.kind() == ModelKind::Arm2) rcs::load_arm2(f);
+      else if (m.kind() == ModelKind::Serial) rcs::load_serial_link(f);
+      else rcs::load_xjoint(f);
+    } catch (const std::exception& ex) {
+      throw std::runtime_error(std::string("the identified parameters do not make a valid robot file: ") + ex.what());
+    }
+    write_text_file(a.get("--out-robot"), text);
+    progress("wrote " + a.get("--out-robot"));
+  }
+  r.total_s = seconds_since(t0);
+  if (a.has("--report")) {
+    write_text_file(a.get("--report") + ".txt", report_text(r));
+    write_text_file(a.get("--report") + ".json", report_json(r));
+    progress("wrote " + a.get("--report") + ".txt/.json");
+  } else {
+    std::fputs(report_text(r).c_str(), stdout);
+  }
+  return 0;
+}
+
+int cmd_excite(int argc, char** argv) {
+  const Args a = parse(argc, argv, 2,
+                       {"--robot", "--harmonics", "--base-frequency-hz", "--qdd-max", "--margin", "--f-min", "--f-max",
+                        "--iterations", "--seed", "--out"},
+                       {"--quiet"});
+  ExciteOptions o;
+  if (a.has("--harmonics")) o.harmonics = static_cast<int>(to_long("--harmonics", a.get("--harmonics"), 2, 30));
+  if (a.has("--base-frequency-hz")) o.f0_hz = to_double("--base-frequency-hz", a.get("--base-frequency-hz"));
+  if (!(o.f0_hz > 0 && o.f0_hz <= 10)) throw UsageError("--base-frequency-hz must be in (0, 10]");
+  if (a.has("--qdd-max")) o.qdd_max = to_double("--qdd-max", a.get("--qdd-max"));
+  if (a.has("--margin")) o.margin = to_double("--margin", a.get("--margin"));
+  if (!(o.margin >= 0 && o.margin < 0.5)) throw UsageError("--margin must be in [0, 0.5)");
+  if (a.has("--f-min")) o.f_min = to_double("--f-min", a.get("--f-min"));
+  if (a.has("--f-max")) o.f_max = to_double("--f-max", a.get("--f-max"));
+  if (!(o.f_min >= 0 && o.f_max > o.f_min)) throw UsageError("need 0 <= --f-min < --f-max");
+  if (a.has("--iterations")) o.iterations = static_cast<int>(to_long("--iterations", a.get("--iterations"), 1, 1000000));
+  if (a.has("--seed")) o.seed = static_cast<unsigned>(to_long("--seed", a.get("--seed"), 0, 1L << 31));
+  o.progress = !a.has("--quiet");
+  const std::string out = a.need("--out");
+  const IdentModel m = IdentModel::load(a.need("--robot"));
+  const ExciteResult r = excite(m, o);
+  char c[512];
+  if (r.exc.kind == "tension")
+    std::snprintf(c, sizeof c,
+                  "tensions within [%g, %g] N; cost RMS(tau) / min(RMS(k g_1), RMS(f_v D_1 alpha_dot)) along the "
+                  "response %.4g,\n%d evaluations, seed %u",
+                  o.f_min, o.f_max, r.cond, r.evaluations, o.seed);
+  else
+  {
+    std::string acc;
+    for (int j = 0; j < r.qdd_max.size(); ++j) acc += (j ? ", " : "") + std::to_string(r.qdd_max(j)).substr(0, 6);
+    std::snprintf(c, sizeof c,
+                  "limits: q_min/q_max_rad of the robot file minus %g of the range, |qd| <= %g qd_max_rad_s, "
+                  "|qdd| <= [%s] rad/s^2;\ncondition number of the base regressor %.4g (columns scaled), %d "
+                  "evaluations, seed %u",
+                  o.margin, o.qd_share, acc.c_str(), r.cond, r.evaluations, o.seed);
+  }
+  std::string cmd = "rcs-ident";
+  for (int i = 1; i < argc; ++i) cmd += std::string(" ") + argv[i];
+  write_excitation(r.exc, out, std::string(c) + "\n" + cmd);
+  std::printf("%s: %s, %s %.4g\n", out.c_str(), r.exc.kind.c_str(),
+              r.exc.kind == "tension" ? "torque over the smaller parameter's share" : "condition number", r.cond);
+  return 0;
+}
+
+int cmd_synth(int argc, char** argv) {
+  const Args a = parse(argc, argv, 2,
+                       {"--robot", "--excitation", "--duration", "--encoder-counts", "--tau-noise-rel", "--q-noise-rad",
+                        "--seed", "--out"},
+                       {});
+  SynthOptions o;
+  if (a.has("--duration")) o.duration_s = to_double("--duration", a.get("--duration"));
+  if (!(o.duration_s > 0 && o.duration_s <= 3600)) throw UsageError("--duration must be in (0, 3600]");
+  if (a.has("--encoder-counts")) o.encoder_counts = to_long("--encoder-counts", a.get("--encoder-counts"), 0, 1L << 40);
+  if (a.has("--tau-noise-rel")) o.tau_noise_rel = to_double("--tau-noise-rel", a.get("--tau-noise-rel"));
+  if (a.has("--q-noise-rad")) o.q_noise_rad = to_double("--q-noise-rad", a.get("--q-noise-rad"));
+  if (o.tau_noise_rel < 0 || o.q_noise_rad < 0) throw UsageError("noise levels must be >= 0");
+  if (a.has("--seed")) o.seed = static_cast<uint64_t>(to_long("--seed", a.get("--seed"), 0, 1L << 62));
+  const IdentModel m = IdentModel::load(a.need("--robot"));
+  const Excitation e = read_excitation(a.need("--excitation"));
+  const std::string out = a.need("--out");
+  const SynthResult r = synthesize(m, e, o);
+  FILE* f = std::fopen(out.c_str(), "wb");
+  if (!f || std::fwrite(r.log.data(), 1, r.log.size(), f) != r.log.size() || std::fclose(f) != 0)
+    throw std::runtime_error(out + ": cannot write");
+  std::printf("%s: %.1f s, %zu bytes, max tracking error %.3g rad\n", out.c_str(), o.duration_s, r.log.size(),
+              r.max_tracking_error);
+  return 0;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  try {
+    const std::string sub = argc > 1 ? argv[1] : "";
+    if (sub == "--help" || sub == "-h" || sub == "help") {
+      std::fputs(kHelp, stdout);
+      return 0;
+    }
+    for (int i = 2; i < argc; ++i)
+      if (std::string(argv[i]) == "--help" || std::string(argv[i]) == "-h") {
+        std::fputs(kHelp, stdout);
+        return 0;
+      }
+    if (sub == "identify") return cmd_identify(argc, argv);
+    if (sub == "excite") return cmd_excite(argc, argv);
+    if (sub == "synth") return cmd_synth(argc, argv);
+    throw UsageError(sub.empty() ? "a subcommand is required (identify, excite, synth)"
+                                 : "unknown subcommand '" + sub + "' (identify, excite, synth)");
+  } catch (const UsageError& e) {
+    std::fprintf(stderr, "rcs-ident: %s\n(rcs-ident --help for usage)\n", e.what());
+    return 2;
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "rcs-ident: error: %s\n", e.what());
+    return 1;
+  }
+}

@@ -1,0 +1,26 @@
+# Identification (issue 6): librcs_ident.a (LCM log reader, regressors, base
+# parameters, filtering, the Ceres fit, Fourier excitation, synthetic runs)
+# and the tool rcs-ident (identify / excite / synth). C++17, Ceres + Eigen.
+IDENT_LIB      := $(LIB)/librcs_ident.a
+IDENT_LIB_OBJS := $(patsubst identification/src/%.cpp,$(OBJ)/identification/src/%.o,$(wildcard identification/src/*.cpp))
+IDENT_BIN      := $(BIN)/rcs-ident
+# -fno-strict-aliasing: the generated LCM C++ headers (see host/rules.mk).
+IDENT_CXXFLAGS := -Iidentification/include $(HOST_INC) -I$(GEN)/cpp -fno-strict-aliasing
+# Ceres 2.1 of Debian 12 is a shared library that brings its own SuiteSparse,
+# LAPACK and BLAS dependencies; glog and gflags are in its public headers.
+CERES_LIBS     := -lceres -lglog -lgflags -lpthread
+
+$(OBJ)/identification/%.o: identification/%.cpp | $(LCM_GEN_STAMP)
+	@mkdir -p $(dir $@)
+	$(CXX) $(CXXFLAGS) $(IDENT_CXXFLAGS) -DRCS_SOURCE_DIR='"$(CURDIR)"' -c $< -o $@
+
+$(IDENT_LIB): $(IDENT_LIB_OBJS)
+	@mkdir -p $(dir $@)
+	@rm -f $@
+	ar rcs $@ $^
+
+$(IDENT_BIN): $(OBJ)/identification/cli/main.o $(IDENT_LIB) $(HOST_LIB)
+	@mkdir -p $(dir $@)
+	$(CXX) $(LDFLAGS) $^ $(CERES_LIBS) -o $@
+
+ALL_TARGETS += $(IDENT_LIB) $(IDENT_BIN)
