@@ -18,8 +18,10 @@ against the peer measured in the same run), never asserted."""
 import argparse
 import json
 import os
+import statistics
 import subprocess
 import sys
+import time
 from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
@@ -370,17 +372,49 @@ def puma560(build, out):
     print(f"[bench] wrote {out_dir / 'puma560.json'}")
 
 
+def identification(build, out, duration_s=60.0):
+    """Issue 6, acceptance 6: time rcs-ident on 60 s of 1 kHz Puma 560 log
+    (a synthetic run with known truth: rcs-ident synth, 2^20-count encoders,
+    1 % torque noise), median of 3, with the same run's log read timed alone."""
+    build = Path(build) if Path(build).is_absolute() else REPO / build
+    out_dir = Path(out) / "bench"
+    out_dir.mkdir(parents=True, exist_ok=True)
+    ident = build / "bin/rcs-ident"
+    robot = REPO / "host/robots/puma560.robot"
+    exc = REPO / "identification/excitations/puma560.exc"
+    log = out_dir / "puma560_60s.lcmlog"
+    print(f"[bench] identification: {duration_s:g} s of 1 kHz Puma 560 log ...", flush=True)
+    _run([str(ident), "synth", "--robot", str(robot), "--excitation", str(exc), "--duration", str(duration_s),
+          "--encoder-counts", "1048576", "--tau-noise-rel", "0.01", "--seed", "1", "--out", str(log)], "rcs-ident synth")
+    walls = []
+    for i in range(3):
+        t0 = time.monotonic()
+        _run([str(ident), "identify", "--robot", str(robot), "--log", str(log), "--quiet",
+              "--report", str(out_dir / "puma560_ident")], "rcs-ident identify")
+        walls.append(time.monotonic() - t0)
+    rep = json.loads((out_dir / "puma560_ident.json").read_text())
+    summary = {"log_s": duration_s, "log_bytes": log.stat().st_size, "wall_s_median": statistics.median(walls),
+               "wall_s": walls, "num_base_parameters": len(rep.get("parameters", [])), "cores": os.cpu_count()}
+    print(f"  {duration_s:g} s log ({log.stat().st_size / 1e6:.0f} MB): identify {summary['wall_s_median']:.2f} s "
+          f"(median of 3: {', '.join(f'{w:.2f}' for w in walls)}) on {os.cpu_count()} cores")
+    (out_dir / "identification.json").write_text(json.dumps(summary, indent=1))
+    log.unlink()
+    print(f"[bench] wrote {out_dir / 'identification.json'}")
+
+
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--build", default="build")
     ap.add_argument("--out", default="out")
     ap.add_argument("--duration", type=float, default=10.0, help="real-time run length in s (default 10)")
-    ap.add_argument("--only", choices=["arm2", "puma560"], help="run one part only")
+    ap.add_argument("--only", choices=["arm2", "puma560", "ident"], help="run one part only")
     a = ap.parse_args(argv)
-    if a.only != "puma560":
+    if a.only in (None, "arm2"):
         realtime_arm2(a.build, a.out, a.duration)
-    if a.only != "arm2":
+    if a.only in (None, "puma560"):
         puma560(a.build, a.out)
+    if a.only in (None, "ident"):
+        identification(a.build, a.out)
 
 
 if __name__ == "__main__":
