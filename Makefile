@@ -48,8 +48,9 @@ include tests/hil/rules.mk
 include host/bench/bench.mk
 include host/tools/ident.mk
 include tests/fuzz/rules.mk
+include host/tools/soak.mk
 
-.PHONY: all deps run test bench clean hil fuzz fuzz-ci
+.PHONY: all deps run test bench clean hil fuzz fuzz-ci soak
 all: $(ALL_TARGETS)
 
 # Installs what is missing when root, otherwise prints the exact command.

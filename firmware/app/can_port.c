@@ -5,6 +5,7 @@
 #include <errno.h>
 #include <fcntl.h>
 #include <linux/can.h>
+#include <linux/can/error.h>
 #include <linux/can/raw.h>
 #include <net/if.h>
 #include <poll.h>
@@ -163,6 +164,14 @@ int fw_can_port_open(const char *iface, const fw_can_cfg *cfg, fw_port *port, ch
                                 {.can_id = base + FW_CAN_OFS_STATE_FD, .can_mask = mask}};
     if (setsockopt(g_can.fd, SOL_CAN_RAW, CAN_RAW_FILTER, flt, sizeof flt) != 0) {
         snprintf(err, errlen, "CAN: receive filter: %s", strerror(errno));
+        return -1;
+    }
+    /* Error frames of the controller (bus-off, error passive, restarted) are
+     * delivered past the ID filters and counted in frames_other: a bus-off
+     * then shows on CTRL_STATUS before the state loss faults stale_state. */
+    const can_err_mask_t err_mask = CAN_ERR_BUSOFF | CAN_ERR_CRTL | CAN_ERR_RESTARTED;
+    if (setsockopt(g_can.fd, SOL_CAN_RAW, CAN_RAW_ERR_FILTER, &err_mask, sizeof err_mask) != 0) {
+        snprintf(err, errlen, "CAN: CAN_RAW_ERR_FILTER: %s", strerror(errno));
         return -1;
     }
     /* Room for a burst of junk: 1 MiB of receive queue (SO_RCVBUFFORCE when

@@ -2,6 +2,7 @@
 
 #include <errno.h>
 #include <lcm/lcm.h>
+#include <math.h>
 #include <poll.h>
 #include <string.h>
 
@@ -9,6 +10,7 @@
 #include "rcs_arm_command_t.h"
 #include "rcs_arm_setpoint_t.h"
 #include "rcs_controller_status_t.h"
+#include "rcs_ctrl_reset_t.h"
 #include "rcs_param_set_t.h"
 #include "rcs_tendon_command_t.h"
 #include "rcs_tendon_setpoint_t.h"
@@ -19,11 +21,21 @@ typedef struct {
     int have_pending;
     fw_state pending;            /* newest state received since the last poll */
     int64_t status_seq, setpoint_seq, command_seq;
+    int resets_pending;          /* CTRL_RESET messages since the last take */
+    int64_t resets_malformed;
 } lcm_impl;
 
 static lcm_impl g;
 static uint8_t g_buf[8192];
 static fw_port *g_port;
+
+static int state_is_finite(const fw_state *s)
+{
+    if (!isfinite(s->t_s)) return 0;
+    for (int i = 0; i < s->n && i < FW_MAX_JOINTS; ++i)
+        if (!isfinite(s->q_rad[i]) || !isfinite(s->qd_rad_s[i])) return 0;
+    return 1;
+}
 
 static void on_state(const lcm_recv_buf_t *rbuf, const char *channel, void *user)
 {
@@ -39,9 +51,26 @@ static void on_state(const lcm_recv_buf_t *rbuf, const char *channel, void *user
         g_port->c.states_rejected++;
         return;
     }
+    g_port->c.states_received++;
+    /* A non-finite state is delivered even when a newer one follows within
+     * the same tick: the firmware must see it (fault nonfinite_state). */
+    if (g.have_pending && !state_is_finite(&g.pending)) return;
     g.pending = s;
     g.have_pending = 1;
-    g_port->c.states_received++;
+}
+
+/* CTRL_RESET: fixed-size fields, decoded into a stack struct (no allocation). */
+static void on_reset(const lcm_recv_buf_t *rbuf, const char *channel, void *user)
+{
+    (void)channel;
+    (void)user;
+    rcs_ctrl_reset_t m;
+    const int used = rcs_ctrl_reset_t_decode(rbuf->data, 0, (int)rbuf->data_size, &m);
+    if (used < 0 || (uint32_t)used != rbuf->data_size) {
+        g.resets_malformed++;
+        return;
+    }
+    g.resets_pending++;
 }
 
 static int poll_state(fw_port *p, fw_state *out, int64_t timeout_us)
@@ -106,6 +135,7 @@ int fw_lcm_open(const char *url, int num_joints, fw_port *port)
     g.filter.n = num_joints;
     g.lcm = lcm_create(url);
     if (!g.lcm) return -1;
+    if (!lcm_subscribe(g.lcm, "CTRL_RESET", on_reset, NULL)) return -1;
     if (!port) return 0;
     if (!lcm_subscribe(g.lcm, "ARM_STATE", on_state, NULL)) return -1;
     memset(port, 0, sizeof *port);
@@ -114,6 +144,20 @@ int fw_lcm_open(const char *url, int num_joints, fw_port *port)
     port->send_command = send_command;
     g_port = port;
     return 0;
+}
+
+int fw_lcm_take_resets(int drain)
+{
+    if (drain && g.lcm) {
+        struct pollfd pfd = {.fd = lcm_get_fileno(g.lcm), .events = POLLIN, .revents = 0};
+        for (int i = 0; i < 1000; ++i) {
+            if (poll(&pfd, 1, 0) <= 0 || !(pfd.revents & POLLIN)) break;
+            if (lcm_handle(g.lcm) != 0) break;
+        }
+    }
+    const int r = g.resets_pending;
+    g.resets_pending = 0;
+    return r;
 }
 
 void fw_lcm_close(void)
@@ -206,6 +250,12 @@ void fw_lcm_publish_status(const fw_ctrl_data *d, const fw_port *p, const fw_sta
     m.compute_p50_us = x->compute_p50_us;
     m.compute_p99_us = x->compute_p99_us;
     m.compute_max_us = x->compute_max_us;
+    m.compute_p999_us = x->compute_p999_us;
+    m.torque_rate_clamps = d->torque_rate_clamps;
+    m.resets_accepted = d->resets_accepted;
+    m.resets_refused = d->resets_refused;
+    m.fault_tick = d->state == FW_RUN_FAULT ? d->fault_tick : 0;
+    m.overruns_window = d->overrun.ones;
     const int len = rcs_controller_status_t_encode(g_buf, 0, (int)sizeof g_buf, &m);
     if (len > 0) lcm_publish(g.lcm, "CTRL_STATUS", g_buf, (unsigned)len);
 }

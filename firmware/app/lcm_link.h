@@ -16,7 +16,7 @@ typedef struct {
     int64_t wall_us;
     int64_t overruns;
     double period_p50_us, period_p99_us, period_p999_us, period_max_us;
-    double compute_p50_us, compute_p99_us, compute_max_us;
+    double compute_p50_us, compute_p99_us, compute_p999_us, compute_max_us;
 } fw_status_extra;
 
 /* Opens LCM (url may be NULL for LCM's default). With port non-NULL it is
@@ -25,6 +25,10 @@ typedef struct {
  * the telemetry. */
 int fw_lcm_open(const char *url, int num_joints, fw_port *port);
 void fw_lcm_close(void);
+/* CTRL_RESET messages received since the last call (handled by the state
+ * port's poll over LCM; drain != 0 handles pending LCM input first, without
+ * blocking, for the other transports). */
+int fw_lcm_take_resets(int drain);
 void fw_lcm_publish_setpoint(const fw_ctrl_data *d, int n);
 void fw_lcm_publish_tendon_setpoint(const fw_ctrl_data *d, int output);
 void fw_lcm_publish_status(const fw_ctrl_data *d, const fw_port *p, const fw_status_extra *x);

@@ -4,6 +4,9 @@
  * the transport-free part). Two clocks: `realtime` ticks at 1 kHz on absolute
  * CLOCK_MONOTONIC deadlines; `lockstep` lets the arrival of state k be the
  * clock (deterministic, as fast as the machines allow). */
+#ifdef __linux__
+#define _GNU_SOURCE                  /* sched_setaffinity, CPU_SET */
+#endif
 #include <errno.h>
 #include <math.h>
 #ifdef __linux__
@@ -13,10 +16,13 @@
 #include <stdlib.h>
 #include <string.h>
 #include <time.h>
+#include <sched.h>
+#include <sys/mman.h>
 
 #include "can_port.h"
 #include "excitation_load.h"
 #include "fw_controller.h"
+#include "fw_limits.h"
 #include "fw_smc.h"
 #include "fw_timing.h"
 #include "lcm_link.h"
@@ -68,6 +74,23 @@ typedef struct {
     char lcm_url[256];
     char transport[8], iface[32], can_variant[8];
     int quiet;
+    /* faults and limits (fw_limits.h) */
+    int arm_ticks;
+    double joint_margin_rad, velocity_margin, torque_limit_ms;
+    double tau_rate[FW_MAX_JOINTS];
+    int ntau_rate;                   /* 0: the default */
+    int link_window_ticks;
+    double link_quality_min;
+    int overrun_budget;
+    int frozen_ticks;
+    double frozen_motion_rad;
+    int safe_ramp_ticks;
+    double safe_damping[FW_MAX_JOINTS];
+    int nsafe_damping;               /* 0: the robot's default */
+    /* real time */
+    int rt, require_rt, rt_priority, cpu;
+    double inject_compute_us;        /* test hook: busy time added to every tick */
+    char timing_out[256];            /* --timing-out FILE: the histograms as JSON at exit */
 } options;
 
 static options g_opt;
@@ -79,6 +102,7 @@ static fw_hist g_period_hist, g_compute_hist;
 static int64_t g_overruns;
 static fw_pf g_config_pf;
 static fw_traj g_exc_tension;        /* tendon robot: the tension series (kind = tension) */
+static int g_over_can;               /* state and commands over SocketCAN: LCM polled for CTRL_RESET */
 
 static void usage(FILE *f)
 {
@@ -135,8 +159,38 @@ static void usage(FILE *f)
         "                          setpoint and config always go out on LCM\n"
         "  --iface NAME            CAN interface (default vcan0)\n"
         "  --can classic|fd        CAN frame set (default fd; firmware/can/rcs.dbc)\n"
+        "Faults and limits (firmware/core/fw_limits.h):\n"
+        "  --arm-ticks N           consecutive fresh ticks in armed before running (default 10)\n"
+        "  --joint-margin-rad M    joint_limit beyond [q_min - M, q_max + M] (default 0.05)\n"
+        "  --velocity-margin F     velocity_limit beyond qd_max (1 + F) (default 0.1)\n"
+        "  --torque-limit-ms MS    torque_limit when the tau_max clamp acts on a joint longer (default 50)\n"
+        "  --torque-rate-max-nm-s R[,R..]  torque rate limit, clamped and counted (default 0: off;\n"
+        "                          e.g. 2000 for arm2 = tau_max / 25 ms)\n"
+        "  --link-window-ticks N   link-quality window (default 1000)\n"
+        "  --link-quality-min Q    link_quality when the share of fresh states over the full\n"
+        "                          window is below Q (default 0.5; 0: off)\n"
+        "  --overrun-budget N      overrun_budget beyond N overruns in 1000 ticks (-1: off; default 10\n"
+        "                          for a real-time thread (SCHED_FIFO/RR: --rt granted, or started\n"
+        "                          so), off for a normal thread, whose overruns are still counted)\n"
+        "  --frozen-ticks N        frozen_state when N states in a row carry a bit-identical q while\n"
+        "                          the measured qd integrates to more than --frozen-motion-rad over\n"
+        "                          them (defaults 20 and 0.001 rad; 0: off)\n"
+        "  --safe-ramp-ticks N     arms: the fault ramps the torque to zero over N ticks (default 100)\n"
+        "  --safe-damping-nm-s-rad D[,D..]  arms: damping -D qd during the ramp (default 0.5 for\n"
+        "                          arm2, 20 for serial arms)\n"
+        "  A latched fault is left only by a message on CTRL_RESET (rcs.ctrl_reset_t).\n"
+        "Real time (realtime clock):\n"
+        "  --rt                    SCHED_FIFO at --rt-priority, mlockall, affinity --cpu; what was\n"
+        "                          granted is printed and published on CTRL_CONFIG (rt_*)\n"
+        "  --rt-priority P         SCHED_FIFO priority (default 80)\n"
+        "  --cpu N                 pin to CPU N\n"
+        "  --require-rt            refuse to start (exit 5) unless all of it was granted (implies --rt)\n"
+        "  --inject-compute-us US  test hook: busy-wait US microseconds in every tick (default 0)\n"
+        "  --timing-out FILE       write the period-error and compute histograms (1 us bins) and the\n"
+        "                          run's figures as JSON at exit (make soak)\n"
         "  --quiet                 no summary on stderr\n"
-        "Exit status: 0 run completed without fault, 2 bad arguments or files, 3 fault, 4 LCM error.\n");
+        "Exit status: 0 run completed without fault, 2 bad arguments or files, 3 fault, 4 LCM error,\n"
+        "5 --require-rt and real time not granted.\n");
 }
 
 static int die(const char *msg)
@@ -283,6 +337,58 @@ static int set_option(const char *key, const char *val, char *err, size_t errlen
     } else if (!strcmp(key, "can")) {
         if (strcmp(val, "classic") && strcmp(val, "fd")) BAD("expected classic or fd");
         snprintf(o->can_variant, sizeof o->can_variant, "%s", val);
+    } else if (!strcmp(key, "arm-ticks") || !strcmp(key, "arm_ticks")) {
+        if (parse_number(val, &x) || x < 0 || x > 100000 || x != floor(x)) BAD("expected an integer in [0, 100000]");
+        o->arm_ticks = (int)x;
+    } else if (!strcmp(key, "joint-margin-rad") || !strcmp(key, "joint_margin_rad")) {
+        if (parse_number(val, &o->joint_margin_rad) || !(o->joint_margin_rad >= 0)) BAD("expected a number >= 0");
+    } else if (!strcmp(key, "velocity-margin") || !strcmp(key, "velocity_margin")) {
+        if (parse_number(val, &o->velocity_margin) || !(o->velocity_margin >= 0)) BAD("expected a number >= 0");
+    } else if (!strcmp(key, "torque-limit-ms") || !strcmp(key, "torque_limit_ms")) {
+        if (parse_number(val, &o->torque_limit_ms) || !(o->torque_limit_ms > 0)) BAD("expected a number > 0");
+    } else if (!strcmp(key, "torque-rate-max-nm-s") || !strcmp(key, "torque_rate_max_nm_s")) {
+        if (parse_list(val, o->tau_rate, &o->ntau_rate)) BAD("expected numbers a,b,..");
+        for (int i = 0; i < o->ntau_rate; ++i) if (!(o->tau_rate[i] >= 0)) BAD("expected numbers >= 0 (0: off)");
+    } else if (!strcmp(key, "link-window-ticks") || !strcmp(key, "link_window_ticks")) {
+        if (parse_number(val, &x) || x < 1 || x > FW_WINDOW_MAX || x != floor(x)) BAD("expected an integer in [1, 16384]");
+        o->link_window_ticks = (int)x;
+    } else if (!strcmp(key, "link-quality-min") || !strcmp(key, "link_quality_min")) {
+        if (parse_number(val, &o->link_quality_min) || !(o->link_quality_min >= 0) || o->link_quality_min > 1)
+            BAD("expected a share in [0, 1]");
+    } else if (!strcmp(key, "overrun-budget") || !strcmp(key, "overrun_budget")) {
+        if (parse_number(val, &x) || x < -1 || x > FW_OVERRUN_WINDOW || x != floor(x)) BAD("expected an integer in [-1, 1000]");
+        o->overrun_budget = (int)x;
+    } else if (!strcmp(key, "frozen-ticks") || !strcmp(key, "frozen_ticks")) {
+        if (parse_number(val, &x) || x != floor(x) || x < 0 || x > 100000) BAD("expected an integer in [0, 100000]");
+        o->frozen_ticks = (int)x;
+    } else if (!strcmp(key, "frozen-motion-rad") || !strcmp(key, "frozen_motion_rad")) {
+        if (parse_number(val, &o->frozen_motion_rad) || !(o->frozen_motion_rad > 0) || !isfinite(o->frozen_motion_rad))
+            BAD("expected a number > 0");
+    } else if (!strcmp(key, "safe-ramp-ticks") || !strcmp(key, "safe_ramp_ticks")) {
+        if (parse_number(val, &x) || x < 0 || x > 100000 || x != floor(x)) BAD("expected an integer in [0, 100000]");
+        o->safe_ramp_ticks = (int)x;
+    } else if (!strcmp(key, "safe-damping-nm-s-rad") || !strcmp(key, "safe_damping_nm_s_rad")) {
+        if (parse_list(val, o->safe_damping, &o->nsafe_damping)) BAD("expected numbers a,b,..");
+        for (int i = 0; i < o->nsafe_damping; ++i) if (!(o->safe_damping[i] >= 0)) BAD("expected numbers >= 0");
+    } else if (!strcmp(key, "rt") || !strcmp(key, "require-rt") || !strcmp(key, "require_rt")) {
+        int on;
+        if (!strcmp(val, "1") || !strcmp(val, "true") || !strcmp(val, "yes")) on = 1;
+        else if (!strcmp(val, "0") || !strcmp(val, "false") || !strcmp(val, "no")) on = 0;
+        else BAD("expected 1 or 0");
+        if (!strcmp(key, "rt")) o->rt = on;
+        else o->require_rt = on;
+    } else if (!strcmp(key, "rt-priority") || !strcmp(key, "rt_priority")) {
+        if (parse_number(val, &x) || x < 1 || x > 99 || x != floor(x)) BAD("expected an integer in [1, 99]");
+        o->rt_priority = (int)x;
+    } else if (!strcmp(key, "cpu")) {
+        if (parse_number(val, &x) || x < 0 || x > 1023 || x != floor(x)) BAD("expected a CPU number in [0, 1023]");
+        o->cpu = (int)x;
+    } else if (!strcmp(key, "timing-out") || !strcmp(key, "timing_out")) {
+        if (!val[0] || strlen(val) >= sizeof o->timing_out) BAD("expected a file name");
+        snprintf(o->timing_out, sizeof o->timing_out, "%s", val);
+    } else if (!strcmp(key, "inject-compute-us") || !strcmp(key, "inject_compute_us")) {
+        if (parse_number(val, &o->inject_compute_us) || !(o->inject_compute_us >= 0) || o->inject_compute_us > 1e6)
+            BAD("expected microseconds in [0, 1e6]");
     }
     else {
         snprintf(err, errlen, "unknown option --%s (see --help)", key);
@@ -343,6 +449,18 @@ static void defaults(void)
     snprintf(o->transport, sizeof o->transport, "lcm");
     snprintf(o->iface, sizeof o->iface, "vcan0");
     snprintf(o->can_variant, sizeof o->can_variant, "fd");
+    o->arm_ticks = FW_DEFAULT_ARM_TICKS;
+    o->joint_margin_rad = FW_DEFAULT_JOINT_MARGIN_RAD;
+    o->velocity_margin = FW_DEFAULT_VELOCITY_MARGIN;
+    o->torque_limit_ms = FW_DEFAULT_TORQUE_LIMIT_MS;
+    o->link_window_ticks = FW_DEFAULT_LINK_WINDOW_TICKS;
+    o->link_quality_min = FW_DEFAULT_LINK_QUALITY_MIN;
+    o->frozen_ticks = FW_DEFAULT_FROZEN_TICKS;
+    o->frozen_motion_rad = FW_DEFAULT_FROZEN_MOTION_RAD;
+    o->overrun_budget = -2;              /* auto: FW_DEFAULT_OVERRUN_BUDGET under SCHED_FIFO, else off */
+    o->safe_ramp_ticks = FW_DEFAULT_SAFE_RAMP_TICKS;
+    o->rt_priority = 80;
+    o->cpu = -1;
 }
 
 /* A per-joint list given once applies to every joint. */
@@ -397,7 +515,7 @@ static int endpoint(const char *name, const double *v, int count, int is_xy, con
 }
 
 /* Configuration published on CTRL_CONFIG so a log says what produced it. */
-#define MAX_PARAMS 128
+#define MAX_PARAMS 192
 static const char *g_pnames[MAX_PARAMS];
 static double g_pvalues[MAX_PARAMS];
 static char g_pname_store[MAX_PARAMS][32];
@@ -457,6 +575,62 @@ static void excitation_params(const fw_traj *tr)
     for (int i = 0; i < tr->n; ++i) param("exc_start", i + 1, s0.q_rad[i]);
 }
 
+/* The limits and the state machine's settings (fw_limits.h) into g_cfg. */
+static int setup_limits(char *err, size_t errlen)
+{
+    const options *o = &g_opt;
+    fw_ctrl_config *c = &g_cfg;
+    const int n = g_model.n;
+    c->arm_ticks = o->arm_ticks;
+    c->joint_margin_rad = o->joint_margin_rad;
+    c->velocity_margin = o->velocity_margin;
+    c->torque_limit_ticks = (int)(o->torque_limit_ms * 1000.0 / o->period_us + 0.5);
+    c->link_window_ticks = o->link_window_ticks;
+    c->link_quality_min = o->link_quality_min;
+    c->overrun_budget = o->overrun_budget == -2 ? -1 : o->overrun_budget;   /* auto: set after rt_setup */
+    c->safe_ramp_ticks = o->safe_ramp_ticks;
+    c->frozen_ticks = o->frozen_ticks;
+    c->frozen_motion_rad = o->frozen_motion_rad;
+    if (o->ntau_rate && o->ntau_rate != 1 && o->ntau_rate != n) {
+        snprintf(err, errlen, "--torque-rate-max-nm-s has %d values; the robot has %d joints (give 1 or %d)", o->ntau_rate, n, n);
+        return -1;
+    }
+    if (o->nsafe_damping && o->nsafe_damping != 1 && o->nsafe_damping != n) {
+        snprintf(err, errlen, "--safe-damping-nm-s-rad has %d values; the robot has %d joints (give 1 or %d)", o->nsafe_damping, n, n);
+        return -1;
+    }
+    const double d_default = g_model.kind == FW_ROBOT_ARM2 ? FW_DEFAULT_SAFE_DAMPING_ARM2
+                           : g_model.kind == FW_ROBOT_SERIAL ? FW_DEFAULT_SAFE_DAMPING_SERIAL : 0.0;
+    for (int i = 0; i < n; ++i) {
+        c->tau_rate_max_nm_s[i] = o->ntau_rate ? o->tau_rate[o->ntau_rate == 1 ? 0 : i] : 0.0;
+        c->safe_damping_nm_s_rad[i] = o->nsafe_damping ? o->safe_damping[o->nsafe_damping == 1 ? 0 : i] : d_default;
+    }
+    return 0;
+}
+
+/* The limits on CTRL_CONFIG, after the controller's own figures. */
+static void limit_params(void)
+{
+    const fw_ctrl_config *c = &g_cfg;
+    const int arm = c->kind != FW_CTRL_TENDON;
+    param("arm_ticks", 0, (double)c->arm_ticks);
+    param("torque_limit_ticks", 0, (double)c->torque_limit_ticks);
+    param("link_window_ticks", 0, (double)(c->link_window_ticks ? c->link_window_ticks : FW_LINK_WINDOW));
+    param("link_quality_min", 0, c->link_quality_min);
+    param("overrun_budget", 0, (double)c->overrun_budget);
+    param("overrun_window_ticks", 0, (double)FW_OVERRUN_WINDOW);
+    param("lost_packets_margin", 0, (double)FW_LOST_PACKETS);
+    if (!arm) return;
+    param("joint_margin_rad", 0, c->joint_margin_rad);
+    param("velocity_margin", 0, c->velocity_margin);
+    param("safe_ramp_ticks", 0, (double)c->safe_ramp_ticks);
+    param("frozen_ticks", 0, (double)c->frozen_ticks);
+    param("frozen_motion_rad", 0, c->frozen_motion_rad);
+    for (int i = 0; i < g_model.n; ++i) param("tau_rate_max_nm_s", i + 1, c->tau_rate_max_nm_s[i]);
+    for (int i = 0; i < g_model.n; ++i) param("safe_damping_nm_s_rad", i + 1, c->safe_damping_nm_s_rad[i]);
+    for (int i = 0; i < g_model.n; ++i) param("qd_max_rad_s", i + 1, g_model.qd_max_rad_s[i]);
+}
+
 static int setup(char *err, size_t errlen)
 {
     options *o = &g_opt;
@@ -469,6 +643,7 @@ static int setup(char *err, size_t errlen)
     c->kind = FW_CTRL_SMC;
     c->period_s = o->period_us * 1e-6;
     c->stale_limit_ticks = o->stale_ticks;
+    if (setup_limits(err, errlen)) return -1;
     if (g_model.kind == FW_ROBOT_ARM2) {   /* the paper's Section 4 end points */
         if (o->nfrom == 0 && !o->from_pose[0]) { o->from[0] = 0.0; o->from[1] = 0.3; o->nfrom = 2; o->from_xy = 1; }
         if (o->nto == 0 && !o->to_pose[0]) { o->to[0] = 0.3554; o->to[1] = 0.0; o->nto = 2; o->to_xy = 1; }
@@ -556,6 +731,7 @@ static int setup(char *err, size_t errlen)
         param("stale_limit_ticks", 0, (double)c->stale_limit_ticks);
         param("duration_s", 0, o->duration_s);
         if (t->f_series) excitation_params(t->f_series);
+        limit_params();
         return 0;
     }
 
@@ -628,6 +804,7 @@ static int setup(char *err, size_t errlen)
     param("stale_limit_ticks", 0, (double)c->stale_limit_ticks);
     param("duration_s", 0, o->duration_s);
     excitation_params(&c->traj);
+    limit_params();
     return 0;
 }
 
@@ -655,6 +832,7 @@ static void publish_status(void)
         .period_max_us = g_period_hist.max_us,
         .compute_p50_us = fw_hist_quantile(&g_compute_hist, 0.5),
         .compute_p99_us = fw_hist_quantile(&g_compute_hist, 0.99),
+        .compute_p999_us = fw_hist_quantile(&g_compute_hist, 0.999),
         .compute_max_us = g_compute_hist.max_us,
     };
     fw_lcm_publish_status(&g_data, &g_port, &x);
@@ -670,16 +848,26 @@ static int tick(const fw_state *fresh, int64_t wake_ns)
 {
     fw_command cmd;
     const fw_run_state before = g_data.state;
+    const int64_t refused = g_data.resets_refused;
+    /* an explicit reset (CTRL_RESET) acts before this tick's state */
+    for (int r = fw_lcm_take_resets(g_over_can); r > 0; --r) fw_ctrl_reset(&g_cfg, &g_data);
+    const fw_run_state after_reset = g_data.state;
     const int have = fw_ctrl_tick(&g_cfg, &g_data, fresh, &cmd);
     if (have) {
         g_port.send_command(&g_port, &cmd);
         if (g_cfg.kind == FW_CTRL_TENDON) fw_lcm_publish_tendon_setpoint(&g_data, g_cfg.tendon.output);
         else fw_lcm_publish_setpoint(&g_data, g_model.n);
     }
+    if (g_opt.inject_compute_us > 0.0) {   /* test hook: burn compute time */
+        const int64_t until = wake_ns + (int64_t)(g_opt.inject_compute_us * 1e3);
+        while (now_ns() < until) {}
+    }
     fw_hist_add(&g_compute_hist, (double)(now_ns() - wake_ns) * 1e-3);
     rcs_fw_tick = (unsigned long long)g_data.ticks;
     rcs_fw_steady = g_data.state == FW_RUN_RUNNING && g_data.ticks > WARMUP_TICKS;
-    if (g_data.state != before || g_data.ticks % STATUS_EVERY_TICKS == 0) publish_status();
+    if (g_data.state != before || after_reset != before || g_data.resets_refused != refused ||
+        g_data.ticks % STATUS_EVERY_TICKS == 0)
+        publish_status();
     if (g_data.ticks % CONFIG_EVERY_TICKS == 0) publish_config();
     return have && (g_data.last.t_s - g_data.t_start_s) >= g_opt.duration_s - 1e-9;
 }
@@ -742,9 +930,122 @@ static int run_realtime(void)
         const int64_t end = now_ns();
         if (end >= t0 + (k + 1) * period) {   /* missed a whole period: skip to the next deadline */
             g_overruns++;
+            const fw_run_state st = g_data.state;
+            fw_ctrl_overrun(&g_cfg, &g_data);    /* overrun_budget: counted in a 1000-tick window */
+            if (g_data.state != st) publish_status();
             k = (end - t0) / period + 1;
         }
     }
+}
+
+/* --rt: what was asked and what the kernel granted (published on CTRL_CONFIG
+ * as rt_*: 1 granted, -errno denied, 0 not asked). */
+static const char *errno_name(int e)
+{
+    switch (e) {
+    case EPERM: return "EPERM";
+    case EINVAL: return "EINVAL";
+    case ENOMEM: return "ENOMEM";
+    case EAGAIN: return "EAGAIN";
+    case ESRCH: return "ESRCH";
+    case ENOSYS: return "ENOSYS";
+    default: return "error";
+    }
+}
+
+static void param_update(const char *name, double v)
+{
+    for (int i = 0; i < g_pcount; ++i)
+        if (!strcmp(g_pnames[i], name)) g_pvalues[i] = v;
+}
+
+static int rt_setup(char *report, size_t len)
+{
+    const options *o = &g_opt;
+    int fifo = 0, lock = 0, aff = 0, all = 1;
+    size_t k = 0;
+    report[0] = '\0';
+    if (o->rt) {
+        struct sched_param sp;
+        memset(&sp, 0, sizeof sp);
+        sp.sched_priority = o->rt_priority;
+        fifo = sched_setscheduler(0, SCHED_FIFO, &sp) == 0 ? 1 : -errno;
+        k += (size_t)snprintf(report + k, len - k, "SCHED_FIFO %d %s%s", o->rt_priority, fifo > 0 ? "granted" : "denied: ",
+                              fifo > 0 ? "" : errno_name(-fifo));
+        lock = mlockall(MCL_CURRENT | MCL_FUTURE) == 0 ? 1 : -errno;
+        if (k < len) k += (size_t)snprintf(report + k, len - k, ", mlockall %s%s", lock > 0 ? "granted" : "denied: ",
+                                           lock > 0 ? "" : errno_name(-lock));
+        all = fifo > 0 && lock > 0;
+    }
+    if (o->cpu >= 0) {
+#ifdef __linux__
+        cpu_set_t set;
+        CPU_ZERO(&set);
+        CPU_SET(o->cpu, &set);
+        aff = sched_setaffinity(0, sizeof set, &set) == 0 ? 1 : -errno;
+#else
+        aff = -ENOSYS;
+#endif
+        if (k < len) k += (size_t)snprintf(report + k, len - k, "%saffinity cpu %d %s%s", k ? ", " : "", o->cpu,
+                                           aff > 0 ? "granted" : "denied: ", aff > 0 ? "" : errno_name(-aff));
+        all = all && aff > 0;
+    }
+    if (!o->rt && o->cpu < 0) snprintf(report, len, "not requested (normal scheduling)");
+    param("rt_requested", 0, o->rt ? 1.0 : 0.0);
+    param("rt_priority", 0, o->rt ? (double)o->rt_priority : 0.0);
+    param("rt_fifo_granted", 0, (double)fifo);
+    param("rt_mlockall_granted", 0, (double)lock);
+    param("rt_cpu", 0, (double)o->cpu);
+    param("rt_affinity_granted", 0, (double)aff);
+    param("rt_all_granted", 0, (o->rt || o->cpu >= 0) && all ? 1.0 : 0.0);
+    /* a real-time thread however it became one (--rt, or started under SCHED_FIFO/RR) */
+    const int policy = sched_getscheduler(0);
+    const int rt_thread = policy == SCHED_FIFO || policy == SCHED_RR;
+    param("rt_thread", 0, rt_thread ? 1.0 : 0.0);
+    if (o->overrun_budget == -2) {           /* a deadline budget needs a real-time thread */
+        g_cfg.overrun_budget = rt_thread ? FW_DEFAULT_OVERRUN_BUDGET : -1;
+        param_update("overrun_budget", (double)g_cfg.overrun_budget);
+    }
+    return all ? 0 : -1;
+}
+
+static void hist_json(FILE *f, const char *name, const fw_hist *h)
+{
+    fprintf(f, "  \"%s\": {\"count\": %llu, \"p50\": %.3f, \"p99\": %.3f, \"p999\": %.3f, \"max\": %.3f, "
+            "\"bin_us\": 1, \"bins\": [", name, (unsigned long long)h->count, fw_hist_quantile(h, 0.5),
+            fw_hist_quantile(h, 0.99), fw_hist_quantile(h, 0.999), h->max_us);
+    int first = 1;
+    for (int b = 0; b <= FW_HIST_BINS; ++b) {
+        if (!h->bin[b]) continue;
+        fprintf(f, "%s[%d, %u]", first ? "" : ", ", b, (unsigned)h->bin[b]);
+        first = 0;
+    }
+    fprintf(f, "]}");
+}
+
+/* --timing-out: what make soak reports, written once at exit. */
+static void write_timing(const char *rt_report)
+{
+    FILE *f = fopen(g_opt.timing_out, "w");
+    if (!f) { fprintf(stderr, "rcs-fw: cannot write %s: %s\n", g_opt.timing_out, strerror(errno)); return; }
+    fprintf(f, "{\n  \"robot\": \"%s\", \"controller\": \"%s\", \"clock\": \"%s\", \"period_us\": %d,\n",
+            g_model.name, g_opt.controller, g_opt.clock, g_opt.period_us);
+    fprintf(f, "  \"rt\": \"%s\",\n  \"state\": \"%s\", \"fault_reason\": \"%s\", \"fault_tick\": %lld, "
+            "\"overrun_budget\": %d,\n", rt_report, fw_run_state_name(g_data.state), fw_fault_name(g_data.fault),
+            g_data.state == FW_RUN_FAULT ? (long long)g_data.fault_tick : 0LL, g_cfg.overrun_budget);
+    fprintf(f, "  \"ticks\": %lld, \"fresh_ticks\": %lld, \"bridged_ticks\": %lld, \"overruns\": %lld, "
+            "\"link_quality_last_window\": %.6f, \"link_quality_run\": %.6f,\n",
+            (long long)g_data.ticks, (long long)g_data.fresh_ticks, (long long)g_data.bridged_ticks,
+            (long long)g_overruns, fw_ctrl_link_quality(&g_data),
+            g_data.ticks ? (double)g_data.fresh_ticks / (double)g_data.ticks : 1.0);
+    fprintf(f, "  \"states_received\": %lld, \"commands_sent\": %lld, \"torque_clamps\": %lld, "
+            "\"torque_rate_clamps\": %lld,\n", (long long)g_port.c.states_received, (long long)g_port.c.commands_sent,
+            (long long)g_data.torque_clamps, (long long)g_data.torque_rate_clamps);
+    hist_json(f, "period_err_us", &g_period_hist);
+    fprintf(f, ",\n");
+    hist_json(f, "compute_us", &g_compute_hist);
+    fprintf(f, "\n}\n");
+    fclose(f);
 }
 
 int main(int argc, char **argv)
@@ -763,11 +1064,27 @@ int main(int argc, char **argv)
         const char *key = argv[i] + 2;
         if (!strcmp(key, "config")) { ++i; continue; }
         if (!strcmp(key, "quiet")) { g_opt.quiet = 1; continue; }
+        if (!strcmp(key, "rt")) { g_opt.rt = 1; continue; }
+        if (!strcmp(key, "require-rt")) { g_opt.require_rt = 1; continue; }
         if (i + 1 >= argc) { snprintf(err, sizeof err, "--%s needs a value", key); return die(err); }
         if (set_option(key, argv[++i], err, sizeof err)) return die(err);
     }
     if (setup(err, sizeof err)) return die(err);
+    if (g_opt.require_rt) g_opt.rt = 1;
+    static char rt[256];
+    if (g_opt.rt || g_opt.cpu >= 0) {
+        const int ok = rt_setup(rt, sizeof rt) == 0;
+        if (!g_opt.quiet || (!ok && g_opt.require_rt)) fprintf(stderr, "rcs-fw: rt: %s\n", rt);
+        if (!ok && g_opt.require_rt) {
+            fprintf(stderr, "rcs-fw: --require-rt: real time not granted, not starting (run as root, or give the "
+                    "process CAP_SYS_NICE and CAP_IPC_LOCK, or rtprio/memlock limits in limits.conf)\n");
+            return 5;
+        }
+    } else {
+        rt_setup(rt, sizeof rt);             /* publishes rt_requested = 0 */
+    }
     const int over_can = !strcmp(g_opt.transport, "can");
+    g_over_can = over_can;
     if (fw_lcm_open(g_opt.lcm_url[0] ? g_opt.lcm_url : NULL, g_model.n, over_can ? NULL : &g_port)) {
         fprintf(stderr, "rcs-fw: cannot open LCM (%s)\n", g_opt.lcm_url[0] ? g_opt.lcm_url : "default URL");
         return 4;
@@ -798,14 +1115,21 @@ int main(int argc, char **argv)
     }
     publish_config();
     publish_status();
+    if (g_opt.timing_out[0]) write_timing(rt);
     if (!g_opt.quiet)
         fprintf(stderr, "rcs-fw: %s after %lld ticks (%lld fresh, %lld bridged), states %lld ok / %lld malformed / "
-                "%lld rejected, %lld torque clamps, period error p50 %.1f p99 %.1f max %.1f us, overruns %lld%s%s\n",
+                "%lld rejected, %lld torque clamps, %lld torque rate clamps, period error p50 %.1f p99 %.1f p99.9 %.1f "
+                "max %.1f us, compute p50 %.1f p99 %.1f p99.9 %.1f max %.1f us, overruns %lld, resets %lld accepted / "
+                "%lld refused%s%s\n",
                 fw_run_state_name(g_data.state), (long long)g_data.ticks, (long long)g_data.fresh_ticks,
                 (long long)g_data.bridged_ticks, (long long)g_port.c.states_received,
                 (long long)g_port.c.states_malformed, (long long)g_port.c.states_rejected,
-                (long long)g_data.torque_clamps, fw_hist_quantile(&g_period_hist, 0.5),
-                fw_hist_quantile(&g_period_hist, 0.99), g_period_hist.max_us, (long long)g_overruns,
+                (long long)g_data.torque_clamps, (long long)g_data.torque_rate_clamps,
+                fw_hist_quantile(&g_period_hist, 0.5), fw_hist_quantile(&g_period_hist, 0.99),
+                fw_hist_quantile(&g_period_hist, 0.999), g_period_hist.max_us,
+                fw_hist_quantile(&g_compute_hist, 0.5), fw_hist_quantile(&g_compute_hist, 0.99),
+                fw_hist_quantile(&g_compute_hist, 0.999), g_compute_hist.max_us, (long long)g_overruns,
+                (long long)g_data.resets_accepted, (long long)g_data.resets_refused,
                 g_data.state == FW_RUN_FAULT ? ", fault " : "", fw_fault_name(g_data.fault));
     if (!g_opt.quiet && over_can)
         fprintf(stderr, "rcs-fw: CAN frames refused: %lld bad ID, %lld bad DLC, %lld bad range, %lld repeated, "

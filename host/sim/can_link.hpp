@@ -6,6 +6,7 @@
 #pragma once
 
 #include <linux/can.h>
+#include <linux/can/error.h>
 #include <linux/can/raw.h>
 #include <net/if.h>
 #include <sys/ioctl.h>
@@ -14,6 +15,7 @@
 
 #include <cctype>
 #include <cerrno>
+#include <cmath>
 #include <cstring>
 #include <fcntl.h>
 #include <functional>
@@ -79,8 +81,35 @@ class CanLink {
         v["Q"] = q(static_cast<int>(i));
         v["QD"] = qd(static_cast<int>(i));
       }
-      write_frame(*state_[i], rcs::dbc_encode(*state_[i], v));
+      // Fault injection (a NaN burst), or a value beyond the signal's range
+      // (a runaway arm): a drive reports a failed sensor with the signal's
+      // invalid raw value (the most negative one, fw_can.h), never a crash.
+      std::vector<std::string> invalid;
+      for (auto& kv : v) {
+        const rcs::DbcSignal* sig = state_[i]->signal(kv.first);
+        const bool in_range = sig && kv.second >= sig->min - 0.5 * sig->factor && kv.second <= sig->max + 0.5 * sig->factor;
+        if (!std::isfinite(kv.second) || (sig && !in_range)) {
+          invalid.push_back(kv.first);
+          kv.second = 0.0;
+          ++invalid_values;
+        }
+      }
+      std::vector<uint8_t> data = rcs::dbc_encode(*state_[i], v);
+      for (const std::string& name : invalid) set_invalid(*state_[i], name, &data);
+      write_frame(*state_[i], data);
     }
+  }
+
+  // Fault injection (--inject-bus-off-at): the error frame a controller
+  // reports entering bus-off with (linux/can/error.h). Receivers see it only
+  // with an error mask (CAN_RAW_ERR_FILTER, candump -e); the firmware's
+  // socket has none and sees the state loss.
+  void send_bus_off() {
+    can_frame cf{};
+    cf.can_id = CAN_ERR_FLAG | CAN_ERR_BUSOFF;
+    cf.can_dlc = CAN_ERR_DLC;
+    if (write(fd_sock_, &cf, CAN_MTU) != static_cast<ssize_t>(CAN_MTU)) ++write_errors;
+    else ++error_frames;
   }
 
   // Drains the socket; on each complete command calls done(inputs, echo, safe).
@@ -122,6 +151,16 @@ class CanLink {
   }
 
  private:
+  static void set_invalid(const rcs::DbcMessage& m, const std::string& name, std::vector<uint8_t>* data) {
+    const rcs::DbcSignal* sig = m.signal(name);
+    if (!sig) return;
+    const uint64_t bits = 1ULL << (sig->length - 1);   // two's complement minimum
+    for (int b = 0; b < sig->length; ++b) {
+      uint8_t& byte = (*data)[(sig->start + b) / 8];
+      const uint8_t mask = static_cast<uint8_t>(1u << ((sig->start + b) % 8));
+      byte = static_cast<uint8_t>((bits >> b & 1) ? (byte | mask) : (byte & ~mask));
+    }
+  }
   const rcs::DbcMessage* need(const std::string& name) const {
     const rcs::DbcMessage* m = dbc_.by_name(name);
     if (!m) throw std::runtime_error("CAN: the DBC has no message " + name);
@@ -138,7 +177,7 @@ class CanLink {
   }
 
  public:
-  int64_t write_errors = 0;
+  int64_t write_errors = 0, error_frames = 0, invalid_values = 0;  // signals sent as invalid raw
 
  private:
   rcs::Dbc dbc_;

@@ -35,6 +35,7 @@
 #include <poll.h>
 
 #include "can_link.hpp"
+#include "faults.hpp"
 #include "plant.hpp"
 #include "rcs/arm_command_t.hpp"
 #include "rcs/arm_state_t.hpp"
@@ -95,6 +96,31 @@ const char kHelp[] =
     "                            coulomb_vel_scale_rad_s) (default: robot file's)\n"
     "  --spring-stiffness K      tendon robot: spring stiffness, N/m (default: robot file's)\n"
     "  --pivot-viscous FV        tendon robot: pivot viscous friction, N m s/rad (default: robot file's)\n"
+    "Fault injection on the state channel to the firmware (LCM or CAN; ARM_TRUTH stays complete\n"
+    "and exact; host/sim/faults.hpp). Counted and published on SIM_FAULTS (a param set, kind\n"
+    "injection) and in PLANT_CONFIG (inject_*):\n"
+    "  --inject-drop P           drop each state with probability P in [0, 1)\n"
+    "  --inject-duplicate P      send a state twice with probability P\n"
+    "  --inject-reorder P        with probability P hold a state and send it after the next one\n"
+    "  --inject-delay-ticks N    deliver states N ticks late (realtime: state k leaves at tick\n"
+    "                            k + N; lockstep: the plant publishes at tick k the state of tick\n"
+    "                            k - N and applies its answer over [k, k + 1]: a loop delay of N\n"
+    "                            periods; no state the first N ticks, the held torque is zero)\n"
+    "  --inject-freeze-at S      from plant time S the sensed q/qd keep their values at S, seq and\n"
+    "                            t go on (a frozen encoder)\n"
+    "  --inject-nan-at S         from S, --inject-nan-ticks N (default 1) states with q = NaN\n"
+    "                            (over CAN: the signal's invalid raw value, a failed sensor)\n"
+    "  --inject-payload-step-at S --inject-payload-step-kg M   the true payload becomes M kg at S\n"
+    "                            (arm2: m_t; serial arms: the point mass on the last link; the\n"
+    "                            tendon robot: a mass on its top bar)\n"
+    "  --inject-silence-at S --inject-silence-ms D   no state is sent for D ms of plant time\n"
+    "  --inject-bus-off-at S --inject-bus-off-ms D   CAN only: bus-off, an error frame with\n"
+    "                            CAN_ERR_BUSOFF at S, then no state for D ms\n"
+    "  --inject-seed N           seed of the injection's generator (default 1)\n"
+    "  In lockstep a state that is not delivered (dropped, silenced, held, not yet due) is not\n"
+    "  waited for: the plant holds the last command over that period. The final state of a run\n"
+    "  is always delivered (held and delayed ones first). Lockstep gives the firmware no clock\n"
+    "  of its own for its freshness check: test silence and bus-off with --clock realtime.\n"
     "  --quiet                   no summary line at exit\n"
     "  --help                    this text\n"
     "\n"
@@ -113,6 +139,7 @@ struct Options {
   std::string transport = "lcm", iface = "vcan0", can_variant = "fd", dbc;
   rcs_sim::PlantOptions plant;
   rcs_sim::SensorOptions sensor;
+  rcs_sim::FaultOptions faults;   // --inject-*
   bool have_q0 = false, have_xy = false, have_elbow = false, elbow_pos = true, have_qd0 = false;
   std::vector<double> q0, qd0, xy{0.0, 0.3};
   double duration = 4.0, wait_ready = 10.0;
@@ -192,8 +219,82 @@ bool parse_sensor_option(const std::string& opt, const std::string& val, Options
   return true;
 }
 
+// Fault injection (--inject-*); false if opt is none of them.
+bool parse_inject_option(const std::string& opt, const std::string& val, Options* o) {
+  rcs_sim::FaultOptions& f = o->faults;
+  auto prob = [&](double* p) {
+    *p = parse_double(opt, val);
+    if (!(*p >= 0 && *p < 1)) throw UsageError(opt + " must be a probability in [0, 1)");
+  };
+  auto time_s = [&](double* t) {
+    *t = parse_double(opt, val);
+    if (*t < 0) throw UsageError(opt + " must be a plant time >= 0 s");
+  };
+  if (opt == "--inject-drop") prob(&f.drop_p);
+  else if (opt == "--inject-duplicate") prob(&f.duplicate_p);
+  else if (opt == "--inject-reorder") prob(&f.reorder_p);
+  else if (opt == "--inject-delay-ticks") f.delay_ticks = parse_long(opt, val, 0, 1000);
+  else if (opt == "--inject-freeze-at") time_s(&f.freeze_at_s);
+  else if (opt == "--inject-nan-at") time_s(&f.nan_at_s);
+  else if (opt == "--inject-nan-ticks") f.nan_ticks = parse_long(opt, val, 1, 1000000);
+  else if (opt == "--inject-payload-step-at") time_s(&f.payload_step_at_s);
+  else if (opt == "--inject-payload-step-kg") {
+    f.payload_step_kg = parse_double(opt, val);
+    if (f.payload_step_kg < 0) throw UsageError("--inject-payload-step-kg must be >= 0");
+  } else if (opt == "--inject-silence-at") time_s(&f.silence_at_s);
+  else if (opt == "--inject-silence-ms") {
+    f.silence_ms = parse_double(opt, val);
+    if (!(f.silence_ms > 0)) throw UsageError("--inject-silence-ms must be > 0");
+  } else if (opt == "--inject-bus-off-at") time_s(&f.bus_off_at_s);
+  else if (opt == "--inject-bus-off-ms") {
+    f.bus_off_ms = parse_double(opt, val);
+    if (!(f.bus_off_ms > 0)) throw UsageError("--inject-bus-off-ms must be > 0");
+  } else if (opt == "--inject-seed") {
+    f.seed = static_cast<unsigned long long>(parse_long(opt, val, 0, 0x7fffffffffffffffL));
+  } else {
+    return false;
+  }
+  return true;
+}
+
+// The --inject-* options against each other, the transport and the run.
+void check_inject_options(const std::vector<std::string>& given, const Options& o) {
+  auto has = [&](const char* k) {
+    for (const auto& g : given)
+      if (g == k) return true;
+    return false;
+  };
+  auto pair = [&](const char* a, const char* b) {
+    if (has(a) != has(b)) throw UsageError(std::string(a) + " and " + b + " go together");
+  };
+  pair("--inject-payload-step-at", "--inject-payload-step-kg");
+  pair("--inject-silence-at", "--inject-silence-ms");
+  pair("--inject-bus-off-at", "--inject-bus-off-ms");
+  if (has("--inject-nan-ticks") && !has("--inject-nan-at")) throw UsageError("--inject-nan-ticks needs --inject-nan-at S");
+  if (has("--inject-bus-off-at") && o.transport != "can")
+    throw UsageError("--inject-bus-off-at is CAN only (--transport can); over LCM use --inject-silence-at");
+  if (has("--inject-bus-off-at") && has("--inject-silence-at"))
+    throw UsageError("--inject-bus-off-at and --inject-silence-at are exclusive");
+  const rcs_sim::FaultOptions& f = o.faults;
+  const std::pair<const char*, double> at[] = {{"--inject-freeze-at", f.freeze_at_s},
+                                               {"--inject-nan-at", f.nan_at_s},
+                                               {"--inject-payload-step-at", f.payload_step_at_s},
+                                               {"--inject-silence-at", f.silence_at_s},
+                                               {"--inject-bus-off-at", f.bus_off_at_s}};
+  char buf[160];
+  for (const auto& a : at)
+    if (!std::isnan(a.second) && a.second >= o.duration) {
+      std::snprintf(buf, sizeof buf, "%s %g s is not before the run's end (--duration %g s)", a.first, a.second,
+                    o.duration);
+      throw UsageError(buf);
+    }
+  if (f.delay_ticks > 0 && f.delay_ticks * o.period_us * 1e-6 >= o.duration)
+    throw UsageError("--inject-delay-ticks " + std::to_string(f.delay_ticks) + " is longer than the run");
+}
+
 // Returns false on --help.
 bool parse_args(int argc, char** argv, Options* o) {
+  std::vector<std::string> given_inject;
   for (int i = 1; i < argc; ++i) {
     std::string opt = argv[i], val;
     bool inline_val = false;
@@ -216,7 +317,13 @@ bool parse_args(int argc, char** argv, Options* o) {
                                              // sensor model and friction overrides
                                              "--encoder-counts", "--q-noise-rad", "--qd-noise-rad-s",
                                              "--tau-noise-nm", "--seed", "--viscous", "--coulomb",
-                                             "--spring-stiffness", "--pivot-viscous"};
+                                             "--spring-stiffness", "--pivot-viscous",
+                                             // fault injection (faults.hpp)
+                                             "--inject-drop", "--inject-duplicate", "--inject-reorder",
+                                             "--inject-delay-ticks", "--inject-freeze-at", "--inject-nan-at",
+                                             "--inject-nan-ticks", "--inject-payload-step-at",
+                                             "--inject-payload-step-kg", "--inject-silence-at", "--inject-silence-ms",
+                                             "--inject-bus-off-at", "--inject-bus-off-ms", "--inject-seed"};
     bool known = false;
     for (const char* k : kWithValue) known = known || opt == k;
     if (!known) throw UsageError("unknown argument '" + opt + "'");
@@ -290,6 +397,8 @@ bool parse_args(int argc, char** argv, Options* o) {
       o->can_variant = val;
     } else if (opt == "--dbc") {
       o->dbc = val;
+    } else if (parse_inject_option(opt, val, o)) {
+      given_inject.push_back(opt);
     } else if (!parse_sensor_option(opt, val, o)) {
       throw UsageError("unhandled argument '" + opt + "'");
     }
@@ -299,6 +408,7 @@ bool parse_args(int argc, char** argv, Options* o) {
   if (o->have_q0 + o->have_xy + !o->start_pose.empty() > 1)
     throw UsageError("--q0, --start-pose and --start-xy are exclusive");
   if (o->have_elbow && !o->have_xy) throw UsageError("--elbow needs --start-xy");
+  check_inject_options(given_inject, *o);
   return true;
 }
 
@@ -334,12 +444,14 @@ void sleep_until_ns(int64_t t) {
 }
 
 const std::string kChState = "ARM_STATE", kChTruth = "ARM_TRUTH", kChCommand = "ARM_COMMAND",
-                  kChStatus = "SIM_STATUS", kChConfig = "PLANT_CONFIG", kChCtrlConfig = "CTRL_CONFIG";
+                  kChStatus = "SIM_STATUS", kChConfig = "PLANT_CONFIG", kChCtrlConfig = "CTRL_CONFIG",
+                  kChFaults = "SIM_FAULTS";  // fault injection counts (param_set_t, kind "injection")
 
 class Sim {
  public:
   Sim(const Options& o, Plant& plant, const VecN& q0, const VecN& qd0, lcm::LCM& lcm)
-      : o_(o), plant_(plant), n_(plant.n()), lcm_(lcm), q_(q0), qd_(qd0), q0_(q0), qd0_(qd0), sensor_(o.sensor, n_) {
+      : o_(o), plant_(plant), n_(plant.n()), lcm_(lcm), q_(q0), qd_(qd0), q0_(q0), qd0_(qd0), sensor_(o.sensor, n_),
+        inj_(o.faults, o.period_us) {
     n_steps_ = static_cast<int64_t>(std::ceil(o.duration * 1e6 / o.period_us - 1e-9));
     dt_ = o.period_us * 1e-6;
     m_ = plant.num_inputs();
@@ -419,7 +531,7 @@ class Sim {
     if (o_.realtime) {
       newest_ = tau;
       have_newest_ = true;
-    } else if (state_seq == k_ && !have_answer_) {
+    } else if (state_seq == expect_seq_ && !have_answer_) {
       answer_ = tau;
       have_answer_ = true;
     } else {
@@ -444,8 +556,8 @@ class Sim {
               return;
             }
             (void)safe;
-            // the state it answers: the newest seq <= k with seq mod 16 = echo
-            int64_t seq = k_ - ((k_ - echo) % 16 + 16) % 16;
+            // the state it answers: the newest seq <= the one sent (k) with seq mod 16 = echo
+            int64_t seq = expect_seq_ - ((expect_seq_ - echo) % 16 + 16) % 16;
             accept(u, seq);
           },
           &malformed_);
@@ -466,7 +578,7 @@ class Sim {
     while (k_ < n_steps_ && !g_stop) {
       int retries = 0;
       have_answer_ = false;
-      while (!have_answer_ && !g_stop) {
+      while (expecting_ && !have_answer_ && !g_stop) {  // (injection: no state sent, no answer awaited)
         const int64_t deadline = now_ns() + 200000000LL;  // 200 ms of wall time
         while (!have_answer_ && !g_stop) {
           const int64_t left_ms = (deadline - now_ns() + 999999) / 1000000;
@@ -483,7 +595,7 @@ class Sim {
         publish_state(false);  // the firmware may have missed it
       }
       if (g_stop) break;
-      tau_hold_ = answer_;
+      if (have_answer_) tau_hold_ = answer_;
       step();
       publish_state(true);
       periodic();
@@ -522,6 +634,7 @@ class Sim {
 
   // One period with the held torque; d(t) at every RK4 stage time.
   void step() {
+    if (inj_.take_payload_step(k_)) plant_.set_payload(o_.faults.payload_step_kg);  // --inject-payload-step-*
     const VecN tau = tau_hold_;
     auto accel = [&](double t, const VecN& q, const VecN& qd) -> VecN { return plant_.accel(t, q, qd, tau); };
     const VecN q_start = q_;
@@ -545,23 +658,105 @@ class Sim {
   // Republished states (lockstep retries, truth = false) skip ARM_TRUTH and
   // repeat the same sensed sample, so a retry draws no new noise.
   void publish_state(bool truth) {
+    if (truth) sensor_.sense(q_, qd_, tau_applied_, &q_sensed_, &qd_sensed_, &tau_sensed_);
+    if (!inj_.active()) {
+      expect_seq_ = k_;
+      send_sensed(k_, t_us(), q_sensed_, qd_sensed_, tau_sensed_);
+    } else if (truth) {
+      inject_and_send();
+    } else if (expecting_) {  // a lockstep retry: the state waited for, again
+      send_sensed(expected_.seq, expected_.t_us, expected_.q, expected_.qd, expected_.tau);
+    }
+    if (!truth) return;
     state_.seq = k_;
     state_.t_us = t_us();
-    if (truth) sensor_.sense(q_, qd_, tau_applied_, &q_sensed_, &qd_sensed_, &tau_sensed_);
-    for (int i = 0; i < n_; ++i) {
-      state_.q_rad[i] = q_sensed_(i);
-      state_.qd_rad_s[i] = qd_sensed_(i);
-      state_.tau_applied_nm[i] = tau_sensed_(i);
-    }
-    if (can_) can_->send_state(k_, q_sensed_, qd_sensed_);   // the drives' encoder frames
-    else publish(kChState, state_);
-    if (!truth) return;
     for (int i = 0; i < n_; ++i) {
       state_.q_rad[i] = q_(i);
       state_.qd_rad_s[i] = qd_(i);
       state_.tau_applied_nm[i] = tau_applied_(i);
     }
     publish(kChTruth, state_);
+  }
+
+  // One sensed state to the firmware: ARM_STATE, or the drives' encoder frames over CAN.
+  void send_sensed(int64_t seq, int64_t t, const VecN& q, const VecN& qd, const VecN& tau) {
+    state_.seq = seq;
+    state_.t_us = t;
+    for (int i = 0; i < n_; ++i) {
+      state_.q_rad[i] = q(i);
+      state_.qd_rad_s[i] = qd(i);
+      state_.tau_applied_nm[i] = tau(i);
+    }
+    if (can_) can_->send_state(seq, q, qd);
+    else publish(kChState, state_);
+  }
+
+  // ---- fault injection (faults.hpp): the sensed state of tick k through the
+  // injector; lockstep then waits for the answer to the newest state sent, if
+  // one newer than all before went out and the firmware can take it (over CAN
+  // a NaN is an invalid raw value, refused: no answer comes).
+  void inject_and_send() {
+    rcs_sim::StateSample smp;
+    smp.seq = k_;
+    smp.t_us = t_us();
+    smp.q = q_sensed_;
+    smp.qd = qd_sensed_;
+    smp.tau = tau_sensed_;
+    inj_.tick(smp, k_ == n_steps_, &out_);
+    if (inj_.silence_started_now() && can_ && !std::isnan(o_.faults.bus_off_at_s)) can_->send_bus_off();
+    expecting_ = false;
+    for (const auto& x : out_) {
+      send_sensed(x.seq, x.t_us, x.q, x.qd, x.tau);
+      const bool usable = !can_ || (x.q.allFinite() && x.qd.allFinite());
+      if (x.seq > max_sent_seq_) {
+        max_sent_seq_ = x.seq;
+        if (usable) {
+          expected_ = x;
+          expect_seq_ = x.seq;
+          expecting_ = true;
+        }
+      }
+    }
+    if (!expecting_) ++no_state_ticks_;
+  }
+
+  void publish_faults(bool done) {
+    if (!inj_.active()) return;
+    const rcs_sim::FaultCounts& c = inj_.counts();
+    faults_.source = "simulator";
+    faults_.robot = plant_.robot();
+    faults_.kind = "injection";
+    faults_.t_us = t_us();
+    faults_.names.clear();
+    faults_.values.clear();
+    auto add = [&](const char* name, double v) {
+      faults_.names.push_back(name);
+      faults_.values.push_back(v);
+    };
+    add("states_in", c.states_in);
+    add("states_sent", c.states_sent);
+    add("injected_drops", c.drops);
+    add("injected_duplicates", c.duplicates);
+    add("injected_reorders", c.reorders);
+    add("injected_delayed", c.delayed);
+    add("injected_frozen", c.frozen);
+    add("injected_nans", c.nans);
+    add("injected_silenced", c.silenced);
+    add("injected_bus_off", c.bus_off_events);
+    add("injected_payload_steps", c.payload_steps);
+    add("flushed_at_end", c.flushed);
+    add("freeze_tick", c.freeze_tick);
+    add("nan_tick", c.nan_tick);
+    add("silence_tick", c.silence_tick);
+    add("last_sent_before_silence", c.last_sent_before_silence);
+    add("payload_step_tick", c.payload_step_tick);
+    add("ticks_without_state", no_state_ticks_);
+    add("can_error_frames", can_ ? can_->error_frames : 0);
+    add("can_write_errors", can_ ? can_->write_errors : 0);
+    add("payload_kg", plant_.payload_kg());
+    add("done", done ? 1 : 0);
+    faults_.num_params = static_cast<int32_t>(faults_.names.size());
+    publish(kChFaults, faults_);
   }
 
   void publish_status(bool done) {
@@ -573,6 +768,7 @@ class Sim {
     status_.commands_late = late_;
     status_.done = done ? 1 : 0;
     publish(kChStatus, status_);
+    publish_faults(done);
   }
 
   void build_config() {
@@ -593,6 +789,24 @@ class Sim {
     add("clock_realtime", o_.realtime ? 1 : 0);
     for (int i = 0; i < n_; ++i) add("q0_rad_" + std::to_string(i + 1), q0_(i));
     for (int i = 0; i < n_; ++i) add("qd0_rad_s_" + std::to_string(i + 1), qd0_(i));
+    if (inj_.active()) {  // the injection's options (-1: off)
+      const rcs_sim::FaultOptions& f = o_.faults;
+      auto off = [](double v) { return std::isnan(v) ? -1.0 : v; };
+      add("inject_drop_p", f.drop_p);
+      add("inject_duplicate_p", f.duplicate_p);
+      add("inject_reorder_p", f.reorder_p);
+      add("inject_delay_ticks", static_cast<double>(f.delay_ticks));
+      add("inject_freeze_at_s", off(f.freeze_at_s));
+      add("inject_nan_at_s", off(f.nan_at_s));
+      add("inject_nan_ticks", std::isnan(f.nan_at_s) ? 0.0 : static_cast<double>(f.nan_ticks));
+      add("inject_payload_step_at_s", off(f.payload_step_at_s));
+      add("inject_payload_step_kg", off(f.payload_step_kg));
+      add("inject_silence_at_s", off(f.silence_at_s));
+      add("inject_silence_ms", std::isnan(f.silence_at_s) ? 0.0 : f.silence_ms);
+      add("inject_bus_off_at_s", off(f.bus_off_at_s));
+      add("inject_bus_off_ms", std::isnan(f.bus_off_at_s) ? 0.0 : f.bus_off_ms);
+      add("inject_seed", static_cast<double>(f.seed));
+    }
     config_.num_params = static_cast<int32_t>(config_.names.size());
   }
 
@@ -625,6 +839,19 @@ class Sim {
                    t_us() * 1e-6, static_cast<long long>(received_), static_cast<long long>(rejected_),
                    static_cast<long long>(malformed_), static_cast<long long>(late_),
                    static_cast<long long>(overruns_), q_(0), q_(1));
+    if (!o_.quiet && inj_.active()) {
+      const rcs_sim::FaultCounts& c = inj_.counts();
+      std::fprintf(stderr,
+                   "rcs-sim: injected: states %lld in / %lld sent, drops %lld, duplicates %lld, reorders %lld, "
+                   "delayed %lld, frozen %lld, NaN %lld, silenced %lld, bus-off %lld, payload steps %lld; "
+                   "%lld ticks without a state\n",
+                   static_cast<long long>(c.states_in), static_cast<long long>(c.states_sent),
+                   static_cast<long long>(c.drops), static_cast<long long>(c.duplicates),
+                   static_cast<long long>(c.reorders), static_cast<long long>(c.delayed),
+                   static_cast<long long>(c.frozen), static_cast<long long>(c.nans),
+                   static_cast<long long>(c.silenced), static_cast<long long>(c.bus_off_events),
+                   static_cast<long long>(c.payload_steps), static_cast<long long>(no_state_ticks_));
+    }
     return code;
   }
 
@@ -647,6 +874,13 @@ class Sim {
   rcs::param_set_t config_{};
   std::unique_ptr<rcs_sim::CanLink> can_;
   std::vector<uint8_t> buf_;
+  // fault injection (faults.hpp)
+  rcs_sim::FaultInjector inj_;
+  std::vector<rcs_sim::StateSample> out_;
+  rcs_sim::StateSample expected_;   // lockstep: the state whose answer is awaited
+  bool expecting_ = true;
+  int64_t expect_seq_ = 0, max_sent_seq_ = -1, no_state_ticks_ = 0;
+  rcs::param_set_t faults_{};
 };
 
 }  // namespace

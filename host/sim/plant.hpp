@@ -63,6 +63,12 @@ class Plant {
   // A named start pose ("qz", ..) or a tip position; false when unknown/unreachable.
   virtual bool pose(const std::string& name, VecN* q) const = 0;
   virtual bool from_xy(double x, double y, bool elbow_pos, VecN* q) const = 0;
+  // Fault injection (--inject-payload-step-*): the true payload becomes kg from
+  // now on (arm2: m_t at the tip, J_t kept; serial arms: the point mass at
+  // --payload-com on the last link; the tendon robot: a mass on its top bar).
+  // False if the plant has none.
+  virtual bool set_payload(double /*kg*/) { return false; }
+  virtual double payload_kg() const { return NAN; }
 };
 
 inline double disturbance(const PlantOptions& o, double t) { return o.dist_amp * std::sin(o.dist_omega * t); }
@@ -107,6 +113,11 @@ class Arm2Plant : public Plant {
   VecN q_max() const override { return Eigen::Vector2d(a_.q_max[0], a_.q_max[1]); }
   VecN qd_max() const override { return Eigen::Vector2d(a_.qd_max[0], a_.qd_max[1]); }
   bool pose(const std::string&, VecN*) const override { return false; }
+  bool set_payload(double kg) override {
+    a_.m_t = kg;
+    return true;
+  }
+  double payload_kg() const override { return a_.m_t; }
   bool from_xy(double x, double y, bool elbow_pos, VecN* q) const override {
     Eigen::Vector2d q2;
     if (!rcs::ikine_tip(a_, x, y, elbow_pos, &q2)) return false;
@@ -150,9 +161,18 @@ class SerialPlant : public Plant {
       throw std::invalid_argument("--friction must be toolbox, viscous or none, not '" + o.friction + "'");
     if (!(o.coulomb_smoothing > 0)) throw std::invalid_argument("--coulomb-smoothing must be > 0");
     payload_ = std::isnan(o.payload_mass) ? 0.0 : o.payload_mass;
+    last_link_ = m_.links[m_.n - 1];
     add_point_mass(&m_.links[m_.n - 1], payload_, o.payload_com);
     rcs::finalize(m_);
   }
+  bool set_payload(double kg) override {
+    m_.links[m_.n - 1] = last_link_;
+    payload_ = kg;
+    add_point_mass(&m_.links[m_.n - 1], payload_, o_.payload_com);
+    rcs::finalize(m_);
+    return true;
+  }
+  double payload_kg() const override { return payload_; }
   int n() const override { return m_.n; }
   const std::string& robot() const override { return m_.name; }
   // Rigid body and motor inertia by the host library; friction here: viscous
@@ -205,6 +225,7 @@ class SerialPlant : public Plant {
   rcs::SerialLinkData d_;
   PlantOptions o_;
   double payload_ = 0;
+  rcs::Link last_link_;   // the last link without payload (set_payload)
 };
 
 class TendonPlant : public Plant {
@@ -214,7 +235,15 @@ class TendonPlant : public Plant {
     if (!std::isnan(o.spring_stiffness)) m_.k = o.spring_stiffness;
     if (!std::isnan(o.pivot_viscous)) m_.fv = o.pivot_viscous;
     rcs::finalize(m_);
+    m_top0_ = m_.m_top;
   }
+  bool set_payload(double kg) override {
+    payload_ = kg;
+    m_.m_top = m_top0_ + kg;
+    rcs::finalize(m_);
+    return true;
+  }
+  double payload_kg() const override { return payload_; }
   int n() const override { return m_.n; }
   bool tendon_driven() const override { return true; }
   int num_inputs() const override { return 2; }
@@ -256,6 +285,7 @@ class TendonPlant : public Plant {
  private:
   rcs::XJointRobot m_;
   PlantOptions o_;
+  double m_top0_ = 0, payload_ = 0;   // set_payload: a mass on the top bar
 };
 
 inline std::unique_ptr<Plant> make_plant(const std::string& path, const PlantOptions& o) {

@@ -72,9 +72,31 @@ def _wait_logger(url, path, timeout_s):
         peer.close()
 
 
+def _realtime_priority(prio):
+    """preexec_fn: SCHED_FIFO at prio (a realtime run on a busy machine); if the
+    kernel refuses (no CAP_SYS_NICE) the program runs at its normal priority."""
+    def set_fifo():
+        try:
+            os.sched_setscheduler(0, os.SCHED_FIFO, os.sched_param(prio))
+        except (OSError, AttributeError):
+            pass
+    return set_fifo
+
+
+def fifo_available():
+    """True if this process may use SCHED_FIFO (checked in a child)."""
+    try:
+        return subprocess.run(["/usr/bin/python3", "-c", "import os; os.sched_setscheduler(0, os.SCHED_FIFO, "
+                               "os.sched_param(1))"], capture_output=True, timeout=10).returncode == 0
+    except (OSError, subprocess.TimeoutExpired):
+        return False
+
+
 def run(log_path, fw_args, sim_args, build="build", duration_s=4.0, clock="lockstep",
-        robot="host/robots/arm2.robot", fw_env=None, timeout_s=120, url=None):
-    """Returns a dict with the exit codes and stderr of both programs and the log path."""
+        robot="host/robots/arm2.robot", fw_env=None, timeout_s=120, url=None, rt_priority=None):
+    """Returns a dict with the exit codes and stderr of both programs and the log path.
+    rt_priority: run the logger, firmware and simulator under SCHED_FIFO at this
+    priority (realtime runs on a shared machine; None: normal scheduling)."""
     build = Path(build) if Path(build).is_absolute() else ROOT / build
     log_path = Path(log_path)
     log_path.parent.mkdir(parents=True, exist_ok=True)
@@ -88,7 +110,8 @@ def run(log_path, fw_args, sim_args, build="build", duration_s=4.0, clock="locks
     rcs_logger = build / "bin/rcs-logger"
     logger_cmd = ([str(rcs_logger), "--quiet", "--lcm-url", url, str(log_path)] if rcs_logger.exists()
                   else ["lcm-logger", "-q", "-f", "--lcm-url", url, str(log_path)])
-    logger = subprocess.Popen(logger_cmd,
+    rt = _realtime_priority(rt_priority) if rt_priority else None
+    logger = subprocess.Popen(logger_cmd, preexec_fn=rt,
                               env=env, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE)
     try:
         if not _wait_logger(url, log_path, 10.0):
@@ -100,7 +123,7 @@ def run(log_path, fw_args, sim_args, build="build", duration_s=4.0, clock="locks
         # Lockstep runs as fast as the CPUs allow; at a lower priority than the
         # logger, so a busy machine slows the run down instead of starving
         # lcm-logger (whose socket then drops messages).
-        lower = (lambda: os.nice(LOCKSTEP_NICE)) if clock == "lockstep" else None
+        lower = (lambda: os.nice(LOCKSTEP_NICE)) if clock == "lockstep" else rt
         listener = lcmnet.Peer(url)
         fw = subprocess.Popen(fw_cmd, env=dict(env, **(fw_env or {})), preexec_fn=lower,
                               stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)

@@ -106,7 +106,10 @@ def test_state_loss_on_the_bus_faults_stale_state_with_safe_commands(vm):
     assert first.states_received == vm["inj_S"]["good_states"] == 500, vm["fw_S"]
     assert first.bridged_ticks >= 20
     inj = vm["inj_S"]
-    assert inj["cmds_safe"] > 0 and inj["cmds_safe_nonzero"] == 0 and inj["cmds_bad_mode"] == 0
+    # the safe reaction: MODE_SAFE from the fault on, the torque ramped to zero
+    # within 100 ticks (fw_limits.h): at most 2 joints x 100 nonzero values
+    assert inj["cmds_safe"] > 100 and inj["cmds_bad_mode"] == 0
+    assert inj["cmds_safe_nonzero"] <= 2 * 100, inj
 
 
 def test_zero_heap_calls_over_10000_ticks_over_can_with_junk_injected(vm):

@@ -112,8 +112,15 @@ def test_silence_beyond_the_freshness_limit_faults_stale_state_and_zero_torque(b
     cmds = fw.commands()
     safe = [c for c in cmds if c.mode == arm_command_t.MODE_SAFE]
     assert safe, "no safe command after the fault"
+    # issue 7: the safe reaction ramps the torque to zero over --safe-ramp-ticks (100),
+    # zero from then on (test_fw_faults.py checks the ramp itself)
+    last = max((c for c in cmds if c.mode == arm_command_t.MODE_TORQUE), key=lambda c: c.seq)
     for c in safe:
-        assert all(x == 0.0 for x in c.tau_nm)
+        j = c.seq - safe[0].seq
+        for i in range(2):
+            assert c.tau_nm[i] == pytest.approx(max(0.0, 1 - (j + 1) / 100) * last.tau_nm[i], abs=1e-12)
+        if j >= 100:
+            assert all(x == 0.0 for x in c.tau_nm)
     # the fault came after the limit of bridged ticks, not before
     first_fault = next(s for s in fw.statuses() if s.state_name == "fault")
     assert first_fault.states_received == 300   # every good state was in before the fault
@@ -128,7 +135,10 @@ def test_nonfinite_state_faults_nonfinite_state(build):
     st = fw.statuses()[-1]
     assert st.state_name == "fault" and st.fault_reason == "nonfinite_state"
     answer = [c for c in fw.commands() if c.state_seq == 100]
-    assert answer and answer[0].mode == arm_command_t.MODE_SAFE and all(x == 0.0 for x in answer[0].tau_nm)
+    assert answer and answer[0].mode == arm_command_t.MODE_SAFE
+    # issue 7: the first tick of the safe ramp, 0.99 of the last torque (no damping: no usable qd)
+    last = max((c for c in fw.commands() if c.mode == arm_command_t.MODE_TORQUE), key=lambda c: c.seq)
+    assert list(answer[0].tau_nm[:2]) == pytest.approx([0.99 * x for x in last.tau_nm[:2]], abs=1e-12)
     assert all(c.mode == arm_command_t.MODE_SAFE for c in fw.commands() if c.state_seq > 100)
 
 
