@@ -18,33 +18,28 @@ export LCM_DEFAULT_URL="udpm://239.255.76.67:7667?ttl=0&recv_buf_size=4194304"
 echo 4194304 > /proc/sys/net/core/rmem_max
 block() { echo "$1-BEGIN"; gzip -c "$2" | base64; echo "$1-END"; }
 
-bin/rcs-logger --quiet /tmp/a.lcmlog &
-LG=$!
-sleep 0.5
-# A generous freshness limit: under TCG the 1,000-frame burst takes the
-# injector tens of ms to write, a real gap in its good states.
-bin/rcs-fw --robot host/robots/arm2.robot --transport can --iface vcan0 --can fd --clock realtime \
-    --controller smc_pi_sat --gain feasible --duration 10 --wait-state 10 --stale-ticks 300 2> /tmp/fw_a.txt &
-FW=$!
-sleep 0.5
-bin/can_inject --mode plant --good 1000 --silence-ms 400 --bad 1 > /tmp/inj_a.json
-rc=0; wait $FW || rc=$?; echo fw_a_rc=$rc
-sleep 0.3
-kill -INT $LG; wait $LG || true
-block INJ-A /tmp/inj_a.json; block FW-A /tmp/fw_a.txt; block LOG-A /tmp/a.lcmlog
+# One phase with can_inject as the plant: NAME STALE_TICKS then can_inject's arguments.
+plant_phase() {
+    name=$1; stale=$2; shift 2
+    bin/rcs-logger --quiet /tmp/$name.lcmlog &
+    LG=$!
+    sleep 0.5
+    bin/rcs-fw --robot host/robots/arm2.robot --transport can --iface vcan0 --can fd --clock realtime \
+        --controller smc_pi_sat --gain feasible --duration 10 --wait-state 10 --stale-ticks $stale 2> /tmp/fw_$name.txt &
+    FW=$!
+    sleep 0.5
+    bin/can_inject --mode plant "$@" > /tmp/inj_$name.json
+    rc=0; wait $FW || rc=$?; echo fw_${name}_rc=$rc
+    sleep 0.3
+    kill -INT $LG; wait $LG || true
+    N=$(echo $name | tr a-z A-Z)
+    block INJ-$N /tmp/inj_$name.json; block FW-$N /tmp/fw_$name.txt; block LOG-$N /tmp/$name.lcmlog
+}
 
-bin/rcs-logger --quiet /tmp/s.lcmlog &
-LG=$!
-sleep 0.5
-bin/rcs-fw --robot host/robots/arm2.robot --transport can --iface vcan0 --can fd --clock realtime \
-    --controller smc_pi_sat --gain feasible --duration 10 --wait-state 10 --stale-ticks 20 2> /tmp/fw_s.txt &
-FW=$!
-sleep 0.5
-bin/can_inject --mode plant --good 500 --silence-ms 700 --bad 0 > /tmp/inj_s.json
-rc=0; wait $FW || rc=$?; echo fw_s_rc=$rc
-sleep 0.3
-kill -INT $LG; wait $LG || true
-block INJ-S /tmp/inj_s.json; block FW-S /tmp/fw_s.txt; block LOG-S /tmp/s.lcmlog
+# A generous freshness limit for A: under TCG the 1,000-frame burst takes the
+# injector tens of ms to write, a real gap in its good states.
+plant_phase a 300 --good 1000 --silence-ms 400 --bad 1
+plant_phase s 20 --good 500 --silence-ms 700 --bad 0
 
 bin/rcs-logger --quiet /tmp/b.lcmlog &
 LG=$!
