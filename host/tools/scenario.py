@@ -92,6 +92,22 @@ def fifo_available():
         return False
 
 
+def wait_announced(url_or_listener, fw, timeout_s=30.0):
+    """Waits until the firmware process fw announces itself on CTRL_CONFIG (or
+    exits, or timeout_s passes): start the plant after it, so the firmware hears
+    every channel from the first message on (LCM 1.3.1 allocates once per new
+    channel name in its receive thread). Closes the listener."""
+    listener = lcmnet.Peer(url_or_listener) if isinstance(url_or_listener, str) else url_or_listener
+    try:
+        t_end = time.monotonic() + timeout_s
+        while fw.poll() is None and time.monotonic() < t_end:
+            if any(ch == "CTRL_CONFIG" for ch, _ in listener.receive(0.05)):
+                return True
+        return False
+    finally:
+        listener.close()
+
+
 def run(log_path, fw_args, sim_args, build="build", duration_s=4.0, clock="lockstep",
         robot="host/robots/arm2.robot", fw_env=None, timeout_s=120, url=None, rt_priority=None):
     """Returns a dict with the exit codes and stderr of both programs and the log path.
@@ -127,16 +143,7 @@ def run(log_path, fw_args, sim_args, build="build", duration_s=4.0, clock="locks
         listener = lcmnet.Peer(url)
         fw = subprocess.Popen(fw_cmd, env=dict(env, **(fw_env or {})), preexec_fn=lower,
                               stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
-        # Start the plant once the firmware listens (it announces itself on
-        # CTRL_CONFIG): then it hears every channel from the first message on.
-        # LCM 1.3.1 allocates once per new channel name in its receive thread.
-        try:
-            t_end = time.monotonic() + 30
-            while fw.poll() is None and time.monotonic() < t_end:
-                if any(ch == "CTRL_CONFIG" for ch, _ in listener.receive(0.05)):
-                    break
-        finally:
-            listener.close()
+        wait_announced(listener, fw)       # the plant starts once the firmware listens
         sim = subprocess.Popen(sim_cmd, env=env, preexec_fn=lower,
                                stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
         try:

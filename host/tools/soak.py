@@ -137,13 +137,7 @@ def run(build, seconds, out, rt=True, cpu=None):
                "--lcm-url", url] + scenario.ARM2_PAPER_SIM
     listener = lcmnet.Peer(url)
     fw = subprocess.Popen(fw_cmd, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
-    try:
-        t_end = time.monotonic() + 30
-        while fw.poll() is None and time.monotonic() < t_end:
-            if any(ch == "CTRL_CONFIG" for ch, _ in listener.receive(0.05)):
-                break
-    finally:
-        listener.close()
+    scenario.wait_announced(listener, fw)
     t0 = time.monotonic()
     sim_rt = {"asked": rt}
 
