@@ -287,7 +287,9 @@ def check_log_complete(cell, ctx=""):
         sent, got = cell["status"]["commands_sent"], cell["sim_commands_received"]
         # (the answer to the final state comes after the plant's end)
         # (and the states flushed at the end by a delay)
-        late = 1 + int(cell["counts"].get("flushed_at_end", 0)) if cell["clock"] == "lockstep" else 5
+        # (realtime: the firmware's own clock runs on after the plant's end, a
+        # few ticks, more under TCG: measured 12; bounded by the stale limit)
+        late = 1 + int(cell["counts"].get("flushed_at_end", 0)) if cell["clock"] == "lockstep" else STALE_TICKS + 5
         assert sent - late <= got <= sent, (sent, got, ctx)
         return
     cmd = next(v for k, v in cell["messages"].items() if k.endswith("COMMAND"))

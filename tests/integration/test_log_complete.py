@@ -38,7 +38,9 @@ RUN_S = 60.0
 @pytest.fixture(scope="module")
 def run60(build, tmp_path_factory):
     d = tmp_path_factory.mktemp("log_complete")
-    fw = scenario.ARM2_PAPER_FW + ["--controller", "smc_pi_sat", "--gain", "feasible"]
+    # the firmware stops 0.1 s before the plant: on its own clock it would
+    # otherwise outlive the plant's last state and fault stale_state at the end
+    fw = scenario.ARM2_PAPER_FW + ["--controller", "smc_pi_sat", "--gain", "feasible", "--duration", str(RUN_S - 0.1)]
     res = scenario.run(d / "arm2_rt60.lcmlog", fw, scenario.ARM2_PAPER_SIM, build=build, duration_s=RUN_S,
                        clock="realtime", rt_priority=20, timeout_s=RUN_S + 60)
     assert res["sim_rc"] == 0 and res["fw_rc"] == 0, res["fw_stderr"][-2000:] + res["sim_stderr"][-2000:]
@@ -70,9 +72,9 @@ def test_60s_realtime_run_loses_no_message(run60):
     assert truth == sensed, (sorted(truth ^ sensed)[:20])
     assert g["ARM_TRUTH"]["missing"] == g["ARM_STATE"]["missing"] == skipped, (g["ARM_TRUTH"], skipped)
     assert g["ARM_TRUTH"]["duplicates"] == g["ARM_STATE"]["duplicates"] == 0
-    # the log has every state sent; the firmware's own link (UDP, its 30-message
-    # LCM queue) may miss a few on a loaded machine: counted, reported, < 0.1 %
-    assert st.states_received <= len(sensed) and len(sensed) - st.states_received <= 0.001 * len(sensed), \
+    # the log has every state sent; the firmware (stopped 0.1 s before the plant,
+    # and its own link: UDP, its 30-message LCM queue) did not take them all
+    assert st.states_received <= len(sensed) and len(sensed) - st.states_received <= 0.005 * len(sensed), \
         (st.states_received, len(sensed))
     # answers: states the firmware superseded, ticks it bridged
     for ch in ("ARM_COMMAND", "ARM_SETPOINT"):
