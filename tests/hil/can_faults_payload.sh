@@ -25,7 +25,7 @@ plant_phase() {
     LG=$!
     sleep 0.5
     bin/rcs-fw --robot host/robots/arm2.robot --transport can --iface vcan0 --can fd --clock realtime \
-        --controller smc_pi_sat --gain feasible --duration 10 --wait-state 10 --stale-ticks $stale 2> /tmp/fw_$name.txt &
+        --controller smc_pi_sat --gain feasible --duration 10 --wait-state 10 --stale-ticks $stale ${FWX:-} 2> /tmp/fw_$name.txt &
     FW=$!
     sleep 0.5
     bin/can_inject --mode plant "$@" > /tmp/inj_$name.json
@@ -37,8 +37,9 @@ plant_phase() {
 }
 
 # A generous freshness limit for A: under TCG the 1,000-frame burst takes the
-# injector tens of ms to write, a real gap in its good states.
-plant_phase a 300 --good 1000 --silence-ms 400 --bad 1
+# injector tens of ms to write, a real gap in its good states; and no
+# link_quality fault (TCG starves the loop: measured 507 of 1,079 bridged)
+FWX="--link-quality-min 0" plant_phase a 300 --good 1000 --silence-ms 400 --bad 1
 plant_phase s 20 --good 500 --silence-ms 700 --bad 0
 
 bin/rcs-logger --quiet /tmp/b.lcmlog &
