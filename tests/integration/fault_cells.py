@@ -89,7 +89,9 @@ def run_cell(build, tmp, robot, fault, transport="lcm"):
     kw = dict(build=build, clock=clock, duration_s=dur, sim_extra=sim, fw_extra=s.get("fw", []))
     if clock == "realtime":
         # SCHED_FIFO where allowed: the freshness count is about the injected
-        # silence, not the machine's scheduling (checked anyway: see judge)
+        # silence, not the machine's scheduling (checked anyway: see judge);
+        # no overrun budget, which a burst of machine noise could fault first
+        kw["fw_extra"] = list(kw["fw_extra"]) + ["--overrun-budget", "-1"]
         res = _run(robot, log, rt_priority=20, **kw)
     else:
         res = _run(robot, log, **kw)

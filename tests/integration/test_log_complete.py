@@ -39,8 +39,13 @@ RUN_S = 60.0
 def run60(build, tmp_path_factory):
     d = tmp_path_factory.mktemp("log_complete")
     # the firmware stops 0.1 s before the plant: on its own clock it would
-    # otherwise outlive the plant's last state and fault stale_state at the end
-    fw = scenario.ARM2_PAPER_FW + ["--controller", "smc_pi_sat", "--gain", "feasible", "--duration", str(RUN_S - 0.1)]
+    # otherwise outlive the plant's last state and fault stale_state at the end.
+    # No overrun budget: this run is about messages; a shared CI machine gave
+    # a burst of > 10 overruns in 1000 ticks once in 60 s (34 in all) and the
+    # SCHED_FIFO default budget faulted the run. The budget has its own test
+    # (test_fw_faults.py, --inject-compute-us).
+    fw = scenario.ARM2_PAPER_FW + ["--controller", "smc_pi_sat", "--gain", "feasible", "--duration", str(RUN_S - 0.1),
+                                   "--overrun-budget", "-1"]
     res = scenario.run(d / "arm2_rt60.lcmlog", fw, scenario.ARM2_PAPER_SIM, build=build, duration_s=RUN_S,
                        clock="realtime", rt_priority=20, timeout_s=RUN_S + 60)
     assert res["sim_rc"] == 0 and res["fw_rc"] == 0, res["fw_stderr"][-2000:] + res["sim_stderr"][-2000:]
