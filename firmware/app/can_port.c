@@ -84,6 +84,8 @@ static int poll_state(fw_port *p, fw_state *out, int64_t timeout_us)
         f.len = cf.len;
         if ((r != CAN_MTU && r != CANFD_MTU) || (cf.can_id & (CAN_EFF_FLAG | CAN_RTR_FLAG | CAN_ERR_FLAG)) ||
             f.len > FW_CAN_MAX_LEN) {
+            /* not a state: counted malformed and other (the sums on CTRL_STATUS) */
+            if ((cf.can_id & CAN_ERR_FLAG) && (cf.can_id & CAN_ERR_BUSOFF)) p->c.bus_off_events++;
             p->c.states_malformed++;
             p->c.frames_other++;
             continue;
@@ -167,8 +169,9 @@ int fw_can_port_open(const char *iface, const fw_can_cfg *cfg, fw_port *port, ch
         return -1;
     }
     /* Error frames of the controller (bus-off, error passive, restarted) are
-     * delivered past the ID filters and counted in frames_other: a bus-off
-     * then shows on CTRL_STATUS before the state loss faults stale_state. */
+     * delivered past the ID filters and counted in frames_other; a bus-off
+     * (CAN_ERR_BUSOFF) also in bus_off_events, which faults bus_off at the
+     * next tick: no command can reach the drives, whatever the states do. */
     const can_err_mask_t err_mask = CAN_ERR_BUSOFF | CAN_ERR_CRTL | CAN_ERR_RESTARTED;
     if (setsockopt(g_can.fd, SOL_CAN_RAW, CAN_RAW_ERR_FILTER, &err_mask, sizeof err_mask) != 0) {
         snprintf(err, errlen, "CAN: CAN_RAW_ERR_FILTER: %s", strerror(errno));

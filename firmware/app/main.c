@@ -852,6 +852,13 @@ static int tick(const fw_state *fresh, int64_t wake_ns)
     /* an explicit reset (CTRL_RESET) acts before this tick's state */
     for (int r = fw_lcm_take_resets(g_over_can); r > 0; --r) fw_ctrl_reset(&g_cfg, &g_data);
     const fw_run_state after_reset = g_data.state;
+    /* the transport's controller went bus-off since the last tick (CAN error
+     * frame): latched before the law runs, this tick already answers safe */
+    static int64_t bus_off_seen;
+    if (g_port.c.bus_off_events > bus_off_seen) {
+        bus_off_seen = g_port.c.bus_off_events;
+        fw_ctrl_fault(&g_data, FW_FAULT_BUS_OFF);
+    }
     const int have = fw_ctrl_tick(&g_cfg, &g_data, fresh, &cmd);
     if (have) {
         g_port.send_command(&g_port, &cmd);

@@ -23,6 +23,7 @@ typedef struct {
     int64_t frames_other;        /* extended, RTR or error frames, wrong MTU */
     int64_t frames_lost_kernel;  /* dropped by the kernel: socket receive queue full */
     int64_t sets_dropped;        /* state frame sets abandoned incomplete */
+    int64_t bus_off_events;      /* error frames with CAN_ERR_BUSOFF (also in frames_other): fault bus_off */
 } fw_port_counters;
 
 typedef struct fw_port {

@@ -40,6 +40,7 @@ typedef enum {
     FW_FAULT_LINK_QUALITY,       /* share of fresh states over the window below the minimum */
     FW_FAULT_OVERRUN_BUDGET,     /* more overruns than the budget in the last FW_OVERRUN_WINDOW ticks */
     FW_FAULT_FROZEN_STATE,       /* q bit-identical while the measured qd says the joints moved */
+    FW_FAULT_BUS_OFF,            /* the fieldbus controller reported bus-off (CAN): commands cannot reach the drives */
     FW_FAULT_COUNT
 } fw_fault;
 

@@ -65,8 +65,26 @@ ROBOTS = ("arm2", "puma560", "xjoint2")
 EXPECT = {("xjoint2", "delay1"): {"factor": 3.0}}
 
 
-def spec(robot, fault):
+# Over CAN (tests/hil/test_hil_fault_matrix.py, in the VM) the outcomes differ
+# where the protocol does: a NaN cannot be sent in an integer signal, the drive
+# reports a failed sensor with the signal's invalid raw value, which the
+# firmware refuses (frames_bad_range: a missing state, bridged), so a 5-tick
+# burst is ridden through; the link's loss is a bus-off (an error frame with
+# CAN_ERR_BUSOFF, then 100 ms without state frames), which faults bus_off at
+# the next tick, so it needs no clock and runs in lockstep like the rest.
+# The silence cell stays on LCM (stale_state over CAN: test_hil_can_faults.py).
+CAN_FAULTS = ("drop5", "duplicate5", "reorder5", "delay1", "delay3", "freeze", "nan", "payload_step", "bus_off")
+CAN_OVERRIDES = {
+    "nan": {"expect": "tracking", "factor": 2.0},
+    "bus_off": {"sim": ["--inject-bus-off-at", "T", "--inject-bus-off-ms", str(SILENCE["ms"])],
+                "expect": "fault:bus_off", "ticks": 1},
+}
+
+
+def spec(robot, fault, transport="lcm"):
     s = dict(FAULTS.get(fault, {"sim": [], "expect": "tracking"}))
+    if transport == "can":
+        s.update(CAN_OVERRIDES.get(fault, {}))
     s.update(EXPECT.get((robot, fault), {}))
     s["sim"] = [str(T_FAULT_S[robot]) if a == "T" else a for a in s["sim"]]
     return s
@@ -105,16 +123,21 @@ def run_cell(build, tmp, robot, fault, transport="lcm"):
     return cell
 
 
-def _run(robot, log, **kw):
+def robot_args(robot):
+    """(robot file, rcs-fw args, rcs-sim args) of each robot's controller run."""
     if robot == "arm2":
-        return scenario.run(log, scenario.ARM2_PAPER_FW + ["--controller", "smc_pi_sat", "--gain", "feasible"]
-                            + list(kw.pop("fw_extra")), scenario.ARM2_PAPER_SIM + list(kw.pop("sim_extra")), **kw)
+        return ("host/robots/arm2.robot", scenario.ARM2_PAPER_FW + ["--controller", "smc_pi_sat", "--gain", "feasible"],
+                list(scenario.ARM2_PAPER_SIM))
     if robot == "puma560":
-        return scenario.run(log, scenario.PUMA_FW + ["--controller", "smc_pi_sat"]
-                            + scenario.PUMA_CONTROLLERS["smc_pi_sat"] + list(kw.pop("fw_extra")),
-                            scenario.PUMA_SIM + list(kw.pop("sim_extra")), robot="host/robots/puma560.robot", **kw)
-    return scenario.run(log, scenario.TENDON_FW + ["--output", "alpha2"] + list(kw.pop("fw_extra")),
-                        list(kw.pop("sim_extra")), robot="host/robots/xjoint2.robot", **kw)
+        return ("host/robots/puma560.robot",
+                scenario.PUMA_FW + ["--controller", "smc_pi_sat"] + scenario.PUMA_CONTROLLERS["smc_pi_sat"],
+                list(scenario.PUMA_SIM))
+    return "host/robots/xjoint2.robot", scenario.TENDON_FW + ["--output", "alpha2"], []
+
+
+def _run(robot, log, **kw):
+    path, fw, sim = robot_args(robot)
+    return scenario.run(log, fw + list(kw.pop("fw_extra")), sim + list(kw.pop("sim_extra")), robot=path, **kw)
 
 
 # ---------------------------------------------------------------- the log
@@ -197,12 +220,20 @@ def measure(log, robot):
 def _ticks_to_fault_from_setpoints(cell, sps, first_fault, last_status):
     """Over CAN the commands are not on LCM; the setpoints are, one per tick
     once the first state is in (per-message seq): the fault tick's setpoint is
-    number first_fault.ticks - c - 1, c the ticks before the first state."""
+    number first_fault.ticks - c - 1, c the ticks before the first state.
+    NaN and frozen sensor: the state it answered from the first injected one;
+    silence (bus-off): the ticks since the answer to the last state before."""
     c = cell["counts"]
-    if c.get("silence_tick", -1) < 0 or not sps:
+    if not sps:
         return None
     before = last_status.ticks - len(sps)
     fault_sp = first_fault.ticks - before - 1
+    for key in ("nan_tick", "freeze_tick"):
+        if c.get(key, -1) >= 0:
+            m = next((m for m in sps if m.seq == fault_sp), None)
+            return None if m is None else int(m.state_seq - c[key])
+    if c.get("silence_tick", -1) < 0:
+        return None
     last = int(c["last_sent_before_silence"])
     answer = next((m.seq for m in sps if m.state_seq == last), None)
     return None if answer is None else int(fault_sp - answer)
@@ -291,7 +322,14 @@ def check_log_complete(cell, ctx=""):
         # (and the states flushed at the end by a delay)
         # (realtime: the firmware's own clock runs on after the plant's end, a
         # few ticks, more under TCG: measured 12; bounded by the stale limit)
-        late = 1 + int(cell["counts"].get("flushed_at_end", 0)) if cell["clock"] == "lockstep" else STALE_TICKS + 5
+        # (lockstep, and the watchdog's tick: the firmware's plant time over CAN
+        # comes from the 4-bit frame counter, which loses 96 of a bus-off's
+        # 100 silent states, so its --duration ends 96 states after the plant
+        # and it stops on its lockstep timeout with one more answer; every
+        # other lockstep tick answers a state received)
+        st = cell["status"]
+        late = (1 + int(cell["counts"].get("flushed_at_end", 0)) + max(0, st["ticks"] - st["states_received"])
+                if cell["clock"] == "lockstep" else STALE_TICKS + 5)
         assert sent - late <= got <= sent, (sent, got, ctx)
         return
     cmd = next(v for k, v in cell["messages"].items() if k.endswith("COMMAND"))
@@ -306,7 +344,7 @@ def check_log_complete(cell, ctx=""):
 
 def judge(cell, ref):
     """The cell's stated outcome."""
-    exp = spec(cell["robot"], cell["fault"])
+    exp = spec(cell["robot"], cell["fault"], cell["transport"])
     ctx = f"{cell['robot']}/{cell['fault']}: {cell['outcome']}, figure {cell['figure']} (clean {ref['figure']}), " \
           f"ticks_to_fault {cell['ticks_to_fault']}, counts {cell['counts']}\n{cell['fw_stderr'][-800:]}"
     want = exp["expect"]

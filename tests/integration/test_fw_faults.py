@@ -82,9 +82,6 @@ class Firmware:
             while time.monotonic() < t:
                 self.msgs += self.peer.receive(0.0)
 
-    def reset(self):
-        self.peer.publish("CTRL_RESET", reset_msg(self.seq))
-
     def finish(self):
         out, err = self.proc.communicate(timeout=30)
         self.msgs += self.peer.receive(0.2)
@@ -195,8 +192,10 @@ def test_stale_state_safe_ramp_latch_and_reset(fw_factory):
     mid = fw.statuses()[-1]
     assert (mid.state_name, mid.fault_reason) == ("fault", "stale_state")
     assert mid.resets_refused == 1 and mid.resets_accepted == 0
-    fw.reset()                                     # the condition is gone: accepted
-    fw.play(1400)                                  # outlasts the firmware's 2 s
+    # the condition is gone: accepted. Sent amid fresh states (20 ticks in):
+    # the statuses() above took milliseconds without a state, and a reset
+    # then is (rightly) refused, the last tick having had no fresh state
+    fw.play(1400, extra=lambda k: [("CTRL_RESET", reset_msg(fw.seq))] if k == 20 else [])   # outlasts the 2 s
     rc = fw.finish()
     assert rc == 0, fw.stderr
     st = fw.statuses()[-1]

@@ -330,6 +330,25 @@ TEST_F(Faults, NonfiniteStateResetNeedsAFiniteState)
     EXPECT_EQ(1, fw_ctrl_reset(&c, &d));
 }
 
+TEST_F(Faults, BusOffLatchesSafeAtOnceAndResetsOnceStatesComeBack)
+{
+    good(30);
+    ASSERT_EQ(FW_RUN_RUNNING, d.state);
+    const double tau = cmd.tau_nm[0];
+    fw_ctrl_fault(&d, FW_FAULT_BUS_OFF);      // the app, on a CAN_ERR_BUSOFF error frame
+    ASSERT_STREQ("bus_off", fw_fault_name(d.fault));
+    fw_ctrl_tick(&c, &d, nullptr, &cmd);
+    EXPECT_EQ(FW_MODE_SAFE, cmd.mode) << "the very next tick answers safe";
+    EXPECT_EQ(tau, d.tau_fault_nm[0]) << "the ramp starts from the last command sent";
+    EXPECT_NEAR(0.99 * tau, cmd.tau_nm[0], 1e-12) << "the ramp's first step (no measured velocity: no damping)";
+    fw_ctrl_fault(&d, FW_FAULT_STALE_STATE);
+    EXPECT_STREQ("bus_off", fw_fault_name(d.fault)) << "latched: the first reason stays";
+    EXPECT_EQ(0, fw_ctrl_reset(&c, &d)) << "still off the bus (no fresh state)";
+    good();
+    EXPECT_EQ(1, fw_ctrl_reset(&c, &d));
+    EXPECT_EQ(FW_RUN_ARMED, d.state);
+}
+
 TEST_F(Faults, LinkQualityOnlyOnceTheWindowIsFull)
 {
     for (int i = 0; i < 2; ++i) c.traj.qf_rad[i] = c.traj.q0_rad[i];   // the plant here stands still
