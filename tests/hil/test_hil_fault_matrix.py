@@ -49,7 +49,7 @@ def cells_script(robot):
         sim_extra = list(s["sim"])
         if fault == "payload_step":
             sim_extra += ["--inject-payload-step-kg", repr(fc.PAYLOAD_KG[robot])]
-        lines.append(" ".join(["cell", fault, "lockstep", str(fc.RUN_S[robot])] + [shlex.quote(a) for a in sim_extra]))
+        lines.append(" ".join(["cell", fault, "lockstep", str(fc.CAN_RUN_S[robot])] + [shlex.quote(a) for a in sim_extra]))
     return "\n".join(lines) + "\n"
 
 
@@ -78,7 +78,7 @@ def vm(tmp_path_factory):
             log.write_bytes(block(p.stdout, "LOG-" + fault))
             rc = re.search(rf"rc {fault} fw=(\d+) sim=(\d+)", p.stdout)
             cell = {"robot": robot, "fault": fault, "transport": "can", "clock": "lockstep",
-                    "duration_s": fc.RUN_S[robot], "sim_args": s["sim"], "expect": s["expect"],
+                    "duration_s": fc.CAN_RUN_S[robot], "sim_args": s["sim"], "expect": s["expect"],
                     "fw_stderr": block(p.stdout, "FW-" + fault).decode(),
                     "sim_stderr": block(p.stdout, "SIM-" + fault).decode()}
             cell.update(fc.measure(log, robot))

@@ -73,6 +73,11 @@ EXPECT = {("xjoint2", "delay1"): {"factor": 3.0}}
 # CAN_ERR_BUSOFF, then 100 ms without state frames), which faults bus_off at
 # the next tick, so it needs no clock and runs in lockstep like the rest.
 # The silence cell stays on LCM (stale_state over CAN: test_hil_can_faults.py).
+# Under TCG a lockstep tick over vcan takes ~6 ms (30 cells of 2 s: 7 min),
+# so the CAN runs are shorter: the fault at 0.6 s (tendon 0.5 s), 1.2 s runs
+# (tendon 1.0 s); their clean run is the reference of their figures.
+CAN_T_FAULT_S = {"arm2": 0.6, "puma560": 0.6, "xjoint2": 0.5}
+CAN_RUN_S = {"arm2": 1.2, "puma560": 1.2, "xjoint2": 1.0}
 CAN_FAULTS = ("drop5", "duplicate5", "reorder5", "delay1", "delay3", "freeze", "nan", "payload_step", "bus_off")
 CAN_OVERRIDES = {
     "nan": {"expect": "tracking", "factor": 2.0},
@@ -86,7 +91,8 @@ def spec(robot, fault, transport="lcm"):
     if transport == "can":
         s.update(CAN_OVERRIDES.get(fault, {}))
     s.update(EXPECT.get((robot, fault), {}))
-    s["sim"] = [str(T_FAULT_S[robot]) if a == "T" else a for a in s["sim"]]
+    t = (CAN_T_FAULT_S if transport == "can" else T_FAULT_S)[robot]
+    s["sim"] = [str(t) if a == "T" else a for a in s["sim"]]
     return s
 
 
