@@ -100,6 +100,7 @@ static fw_ctrl_data g_data;
 static fw_port g_port;
 static fw_hist g_period_hist, g_compute_hist;
 static int64_t g_overruns;
+static int64_t g_bus_off_seen;        /* bus_off_events already faulted on */
 static fw_pf g_config_pf;
 static fw_traj g_exc_tension;        /* tendon robot: the tension series (kind = tension) */
 static int g_over_can;               /* state and commands over SocketCAN: LCM polled for CTRL_RESET */
@@ -854,9 +855,8 @@ static int tick(const fw_state *fresh, int64_t wake_ns)
     const fw_run_state after_reset = g_data.state;
     /* the transport's controller went bus-off since the last tick (CAN error
      * frame): latched before the law runs, this tick already answers safe */
-    static int64_t bus_off_seen;
-    if (g_port.c.bus_off_events > bus_off_seen) {
-        bus_off_seen = g_port.c.bus_off_events;
+    if (g_port.c.bus_off_events > g_bus_off_seen) {
+        g_bus_off_seen = g_port.c.bus_off_events;
         fw_ctrl_fault(&g_data, FW_FAULT_BUS_OFF);
     }
     const int have = fw_ctrl_tick(&g_cfg, &g_data, fresh, &cmd);

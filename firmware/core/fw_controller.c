@@ -169,8 +169,8 @@ int fw_ctrl_fault_persists(const fw_ctrl_config *c, const fw_ctrl_data *d)
 {
     const int arm = c->kind != FW_CTRL_TENDON;
     switch (d->fault) {
-    case FW_FAULT_STALE_STATE: return !d->have_state || d->misses > 0;
-    case FW_FAULT_BUS_OFF: return !d->have_state || d->misses > 0;   /* back on the bus: states come in again */
+    case FW_FAULT_STALE_STATE:
+    case FW_FAULT_BUS_OFF: return !d->have_state || d->misses > 0;   /* (back on the bus) states come in again */
     case FW_FAULT_NONFINITE_STATE: return !d->last_finite;
     case FW_FAULT_JOINT_LIMIT: return arm && !joints_inside(c, &d->last);
     case FW_FAULT_VELOCITY_LIMIT: return arm && !velocities_inside(c, &d->last);
