@@ -72,6 +72,10 @@ def main(argv=None):
     except (json.JSONDecodeError, UnicodeDecodeError) as e:
         print(f"fault_table: {p}: not a fault matrix: {e}", file=sys.stderr)
         return 1
+    need = {"robot", "fault", "transport", "outcome", "figure", "ratio_to_clean", "ticks_to_fault", "expect"}
+    if not isinstance(rows, list) or not all(isinstance(r, dict) and need <= r.keys() for r in rows):
+        print(f"fault_table: {p}: not a fault matrix (a list of rows with {', '.join(sorted(need))})", file=sys.stderr)
+        return 1
     print(table(rows))
     return 0
 
