@@ -30,7 +30,8 @@ import fault_cells as fc  # noqa: E402
 
 FW_CAN = ["--transport", "can", "--iface", "vcan0", "--can", "fd"]
 SIM_CAN = FW_CAN + ["--dbc", "rcs.dbc"]
-CELLS = [(robot, fault) for robot in fc.ROBOTS for fault in ("clean",) + fc.CAN_FAULTS]
+NAMES = ("clean",) + fc.CAN_FAULTS        # the cells of each robot, in VM order
+CELLS = [(robot, fault) for robot in fc.ROBOTS for fault in NAMES]
 
 
 def block(out, name):
@@ -44,7 +45,7 @@ def cells_script(robot):
     path, fw, sim = fc.robot_args(robot)
     q = lambda args: shlex.quote(" ".join(args))  # noqa: E731 (busy-box sh splits $FW_ARGS on spaces)
     lines = [f"FW_ARGS={q(['--robot', path] + FW_CAN + fw)}", f"SIM_ARGS={q(['--robot', path] + SIM_CAN + sim)}"]
-    for fault in ("clean",) + fc.CAN_FAULTS:
+    for fault in NAMES:
         s = fc.spec(robot, fault, "can")
         sim_extra = list(s["sim"])
         if fault == "payload_step":
@@ -53,15 +54,14 @@ def cells_script(robot):
     return "\n".join(lines) + "\n"
 
 
-_vms = {}
-
-
 @pytest.fixture(scope="module")
 def vm(tmp_path_factory):
     """Cells of a robot, one VM boot per robot, on first use."""
+    cache = {}
+
     def get(robot):
-        if robot in _vms:
-            return _vms[robot]
+        if robot in cache:
+            return cache[robot]
         d = tmp_path_factory.mktemp(f"hil_fault_matrix_{robot}")
         (d / "cells.sh").write_text(cells_script(robot))
         cmd = [str(ROOT / "tests/hil/vm.sh"), "run", "--payload", str(ROOT / "tests/hil/fault_matrix_payload.sh"),
@@ -72,7 +72,7 @@ def vm(tmp_path_factory):
         p = subprocess.run(cmd, capture_output=True, text=True, env=ENV, timeout=500)
         assert p.returncode == 0 and "MATRIX-DONE" in p.stdout, p.stdout[-3000:] + p.stderr[-3000:]
         cells = {}
-        for fault in ("clean",) + fc.CAN_FAULTS:
+        for fault in NAMES:
             s = fc.spec(robot, fault, "can")
             log = d / f"{robot}_{fault}_can.lcmlog"
             log.write_bytes(block(p.stdout, "LOG-" + fault))
@@ -86,7 +86,7 @@ def vm(tmp_path_factory):
             m = re.search(r"overruns=(\d+)", cell["sim_stderr"])
             cell["sim_overruns"] = int(m.group(1)) if m else None
             cells[fault] = cell
-        _vms[robot] = cells
+        cache[robot] = cells
         return cells
     return get
 
