@@ -6,6 +6,10 @@ SHELL := /bin/bash
 
 BUILD ?= build
 JOBS  ?= $(shell nproc 2>/dev/null || echo 2)
+# Parallel by default; `make -j1` (or any -j) on the command line wins.
+ifeq (,$(filter -j%,$(MAKEFLAGS)))
+MAKEFLAGS += -j$(JOBS)
+endif
 OUT   ?= out
 PY    ?= /usr/bin/python3
 CC    ?= gcc
