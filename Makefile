@@ -54,7 +54,7 @@ include host/tools/ident.mk
 include tests/fuzz/rules.mk
 include host/tools/soak.mk
 
-.PHONY: all deps run test bench clean hil fuzz fuzz-ci soak
+.PHONY: all deps run test check bench clean hil fuzz fuzz-ci soak
 all: $(ALL_TARGETS)
 
 # Installs what is missing when root, otherwise prints the exact command.
@@ -79,6 +79,11 @@ run: deps
 test: deps
 	@$(MAKE) --no-print-directory -j$(JOBS) all tests
 	$(PY) tests/run_tests.py --build $(BUILD)
+
+# The edit-compile-test loop: the unit tests and the closed loops over LCM.
+check: deps
+	@$(MAKE) --no-print-directory -j$(JOBS) all tests
+	$(PY) tests/run_tests.py --build $(BUILD) --check
 
 # Hardware in the loop over a real vcan interface, in a VM where the kernel has
 # no CAN (as here and in CI): tests/hil/vm.sh.

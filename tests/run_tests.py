@@ -24,6 +24,8 @@ def main():
                     + " (default: " + ",".join(DEFAULT_STAGES) + "; .ci/run adds asan,fuzz)")
     ap.add_argument("--asan-build", default=None, help="build folder of the asan stage (default: BUILD-asan)")
     ap.add_argument("--fuzz-seconds", type=int, default=30, help="run time of each fuzz target")
+    ap.add_argument("--check", action="store_true",
+                    help="the edit-compile-test loop (make check): the unit stage and the closed loops over LCM only")
     a = ap.parse_args()
     build = (ROOT / a.build) if not Path(a.build).is_absolute() else Path(a.build)
     stages = [x for x in a.stages.split(",") if x]
@@ -37,7 +39,8 @@ def main():
         passed += n_pass
         failed += n_fail
     if "integration" in stages:
-        n_pass, n_fail = run_integration(build, a.k)
+        k = a.k or ("not realtime" if a.check else None)
+        n_pass, n_fail = run_integration(build, k, CHECK_PATHS if a.check else None)
         passed += n_pass
         failed += n_fail
     # After the normal suite, so they do not slow it down.
@@ -72,12 +75,13 @@ def run_gtests(build):
     return passed, failed
 
 
-def run_integration(build, k):
+def run_integration(build, k, paths=None):
     passed = failed = 0
     print("== integration (pytest)", flush=True)
     env = dict(os.environ, RCS_BUILD=str(build), PYTHONDONTWRITEBYTECODE="1")
-    cmd = [sys.executable, "-m", "pytest", "-q", "-p", "no:cacheprovider", str(ROOT / "tests/integration"),
-           str(ROOT / "tests/hil")]
+    paths = paths or INTEGRATION_PATHS
+    cmd = [sys.executable, "-m", "pytest", "-q", "-p", "no:cacheprovider", "--durations=15",
+           *[str(ROOT / x) for x in paths]]
     if k:
         cmd += ["-k", k]
     p = subprocess.run(cmd, env=env, capture_output=True, text=True)
@@ -160,6 +164,10 @@ def run_fuzz(build, seconds):
 
 
 STAGES = ("unit", "integration", "asan", "fuzz")
+INTEGRATION_PATHS = ("tests/integration", "tests/hil")
+# make check: the closed loops of the three robots over LCM in lockstep (no VM, no real-time run).
+CHECK_PATHS = ("tests/integration/test_arm2_closed_loop.py", "tests/integration/test_puma_closed_loop.py",
+               "tests/integration/test_tendon_closed_loop.py")
 # `make test` runs these; CI (.ci/run) runs the sanitizer and fuzz stages after
 # it, which keeps `make test` itself well inside its 20 minutes on 2 cores.
 DEFAULT_STAGES = ("unit", "integration")
