@@ -74,7 +74,7 @@ const char kHelp[] =
     "  --qd0 A,B,..              initial joint velocities, rad/s (default 0)\n"
     "  --duration S              plant seconds to simulate (default 4)\n"
     "  --clock lockstep|realtime (default lockstep)\n"
-    "  --substeps N              RK4 steps per period, >= 10 (default 10)\n"
+    "  --substeps N              RK4 steps per period, >= 1 (default 10; docs/integrator.md)\n"
     "  --period-us US            control period, microseconds (default 1000)\n"
     "  --wait-ready S            wait this long for the controller on CTRL_CONFIG (default 10)\n"
     "  --lcm-url URL             LCM URL (default: $LCM_DEFAULT_URL or LCM's default)\n"
@@ -380,7 +380,7 @@ bool parse_args(int argc, char** argv, Options* o) {
         throw UsageError("--clock must be lockstep or realtime, not '" + val + "'");
       o->realtime = val == "realtime";
     } else if (opt == "--substeps") {
-      o->substeps = static_cast<int>(parse_long(opt, val, 10, 100000));
+      o->substeps = static_cast<int>(parse_long(opt, val, 1, 100000));
     } else if (opt == "--period-us") {
       o->period_us = parse_long(opt, val, 100, 1000000);
     } else if (opt == "--wait-ready") {
