@@ -5,49 +5,150 @@
 #include <math.h>
 #include <string.h>
 
+#define COUNTER_BITS 4
 #define Q_BITS 24
 #define QD_BITS 20
 #define JOINT_BITS (Q_BITS + QD_BITS)
 #define CMD_HDR_BYTES 2
+#define CMD_VALUE_BITS 16
 
-void fw_can_put_bits(uint8_t *data, int start, int len, uint32_t value)
+/* A frame is a sequence of little-endian fields from bit 0 (fw_can.h), so it
+ * is packed and unpacked as a bit stream through a 64-bit accumulator that
+ * moves 32 bits at a time, not bit by bit. Fields are at most 32 bits. */
+
+static uint32_t low_bits(uint32_t v, int len)
 {
-    for (int i = 0; i < len && i < 32; ++i) {
-        int b = start + i;
-        uint8_t m = (uint8_t)(1u << (b % 8));
-        if ((value >> i) & 1u)
-            data[b / 8] = (uint8_t)(data[b / 8] | m);
-        else
-            data[b / 8] = (uint8_t)(data[b / 8] & (uint8_t)~m);
+    return len >= 32 ? v : v & ((1u << len) - 1u);
+}
+
+/* Byte compositions: the compiler merges them into one word access where
+ * the target has unaligned loads and stores, and they do not depend on the
+ * host's byte order. */
+static uint32_t le_load32(const uint8_t *p)
+{
+    return (uint32_t)p[0] | (uint32_t)p[1] << 8 | (uint32_t)p[2] << 16 | (uint32_t)p[3] << 24;
+}
+
+static void le_store32(uint8_t *p, uint32_t v)
+{
+    p[0] = (uint8_t)v;
+    p[1] = (uint8_t)(v >> 8);
+    p[2] = (uint8_t)(v >> 16);
+    p[3] = (uint8_t)(v >> 24);
+}
+
+typedef struct {
+    uint8_t *p;                  /* next byte to write */
+    uint64_t acc;                /* bits not yet written, LSB first */
+    int n;                       /* their count, < 32 between calls */
+} bit_writer;
+
+static void bw_put(bit_writer *w, uint32_t v, int len)
+{
+    w->acc |= (uint64_t)low_bits(v, len) << w->n;
+    w->n += len;
+    if (w->n >= 32) {
+        le_store32(w->p, (uint32_t)w->acc);
+        w->p += 4;
+        w->acc >>= 32;
+        w->n -= 32;
     }
 }
 
-uint32_t fw_can_get_bits(const uint8_t *data, int start, int len)
+/* Writes the last partial word: whole bytes only, so nothing past the last
+ * field's byte is touched. */
+static void bw_flush(bit_writer *w)
 {
-    uint32_t v = 0;
-    for (int i = 0; i < len && i < 32; ++i) {
-        int b = start + i;
-        if ((data[b / 8] >> (b % 8)) & 1u)
-            v |= 1u << i;
+    for (; w->n > 0; w->n -= 8) {
+        *w->p++ = (uint8_t)w->acc;
+        w->acc >>= 8;
     }
+}
+
+/* The reader loads 32 bits ahead: the frames' fields end at byte
+ * (4 + JOINT_BITS * FW_MAX_JOINTS + 7) / 8 at most, so a load that starts
+ * before that byte stays inside the FW_CAN_MAX_LEN bytes of the frame. */
+typedef char reader_stays_in_frame[(COUNTER_BITS + JOINT_BITS * FW_MAX_JOINTS + 7) / 8 + 4 <= FW_CAN_MAX_LEN ? 1 : -1];
+
+typedef struct {
+    const uint8_t *p;            /* next byte to load */
+    uint64_t acc;                /* bits loaded, not yet taken */
+    int n;                       /* their count */
+} bit_reader;
+
+static uint32_t br_get(bit_reader *r, int len)
+{
+    if (r->n < len) {
+        r->acc |= (uint64_t)le_load32(r->p) << r->n;
+        r->p += 4;
+        r->n += 32;
+    }
+    uint32_t v = low_bits((uint32_t)r->acc, len);
+    r->acc >>= len;
+    r->n -= len;
     return v;
 }
 
-static int32_t get_signed(const uint8_t *data, int start, int len)
+/* Two's complement field of len bits (2..32) to int32. */
+static int32_t sign_extend(uint32_t u, int len)
 {
-    uint32_t u = fw_can_get_bits(data, start, len);
     uint32_t sign = 1u << (len - 1);
     return (int32_t)(u ^ sign) - (int32_t)sign;
 }
 
-/* round(v / res) into [-max, max] (or [0, max] if unsigned_), else -1. */
+static int32_t br_get_signed(bit_reader *r, int len)
+{
+    return sign_extend(br_get(r, len), len);
+}
+
+/* The public field helpers touch only the bytes the field covers. */
+void fw_can_put_bits(uint8_t *data, int start, int len, uint32_t value)
+{
+    if (len > 32)
+        len = 32;
+    if (len <= 0 || start < 0)
+        return;
+    int shift = start % 8;
+    uint64_t mask = (uint64_t)low_bits(0xFFFFFFFFu, len) << shift;
+    uint64_t bits = (uint64_t)value << shift & mask;
+    uint8_t *p = data + start / 8;
+    for (int i = 0; 8 * i < shift + len; ++i)
+        p[i] = (uint8_t)((p[i] & ~(uint8_t)(mask >> 8 * i)) | (uint8_t)(bits >> 8 * i));
+}
+
+uint32_t fw_can_get_bits(const uint8_t *data, int start, int len)
+{
+    if (len > 32)
+        len = 32;
+    if (len <= 0 || start < 0)
+        return 0;
+    int shift = start % 8;
+    const uint8_t *p = data + start / 8;
+    uint64_t bits = 0;
+    for (int i = 0; 8 * i < shift + len; ++i)
+        bits |= (uint64_t)p[i] << 8 * i;
+    return low_bits((uint32_t)(bits >> shift), len);
+}
+
+/* round(v / res) (C's round: halves away from zero) if it lies in
+ * [-max, max] ([0, max] if unsigned_), else -1. The rounding is written out
+ * so that no libm call is on the tick's path: round(x) <= max exactly when
+ * x < max + 0.5 (and >= 0, as -0.0 counts, when x > -0.5); inside that range
+ * the cast truncates, and x - trunc(x) is exact. */
 static int to_raw(double v, double res, long max, int unsigned_, int32_t *raw)
 {
-    double x = round(v / res);
-    double lo = unsigned_ ? 0.0 : -(double)max;
-    if (!(x >= lo && x <= (double)max))
+    double x = v / res;
+    double hi = (double)max + 0.5;
+    double lo = unsigned_ ? -0.5 : -hi;
+    if (!(x > lo && x < hi))
         return -1;
-    *raw = (int32_t)x;
+    int32_t t = (int32_t)x;
+    double frac = x - (double)t;
+    if (frac >= 0.5)
+        ++t;
+    else if (frac <= -0.5)
+        --t;
+    *raw = t;
     return 0;
 }
 
@@ -88,7 +189,7 @@ static int cmd_values(const fw_can_cfg *cfg)
 
 static int state_fd_len(int n)
 {
-    return fw_busload_fd_len_round_up((4 + JOINT_BITS * n + 7) / 8);
+    return fw_busload_fd_len_round_up((COUNTER_BITS + JOINT_BITS * n + 7) / 8);
 }
 
 int fw_can_state_frames(const fw_can_cfg *cfg, uint32_t *ids, uint8_t *lens, int max)
@@ -161,13 +262,14 @@ int fw_can_encode_state(const fw_can_cfg *cfg, const fw_state *s, fw_can_frame *
         f->id = ids[i];
         f->len = lens[i];
         f->fd = cfg->variant == FW_CAN_FDBUS;
-        fw_can_put_bits(f->data, 0, 4, counter);
+        bit_writer w = {f->data, 0, 0};
+        bw_put(&w, counter, COUNTER_BITS);
         int j0 = f->fd ? 0 : i, j1 = f->fd ? cfg->n_joints : i + 1;
         for (int j = j0; j < j1; ++j) {
-            int at = 4 + JOINT_BITS * (j - j0);
-            fw_can_put_bits(f->data, at, Q_BITS, (uint32_t)q[j]);
-            fw_can_put_bits(f->data, at + Q_BITS, QD_BITS, (uint32_t)qd[j]);
+            bw_put(&w, (uint32_t)q[j], Q_BITS);
+            bw_put(&w, (uint32_t)qd[j], QD_BITS);
         }
+        bw_flush(&w);
     }
     *count = nf;
     return 0;
@@ -206,13 +308,15 @@ int fw_can_encode_command(const fw_can_cfg *cfg, const fw_command *cmd, unsigned
         f->id = ids[k];
         f->len = lens[k];
         f->fd = cfg->variant == FW_CAN_FDBUS;
-        fw_can_put_bits(f->data, 0, 4, counter & 15u);
-        fw_can_put_bits(f->data, 4, 4, echo);
-        fw_can_put_bits(f->data, 8, 8, (uint32_t)cmd->mode);
+        bit_writer w = {f->data, 0, 0};
+        bw_put(&w, counter & 15u, COUNTER_BITS);
+        bw_put(&w, echo, COUNTER_BITS);
+        bw_put(&w, (uint32_t)cmd->mode, 8);
         int i0 = f->fd ? 0 : k * FW_CAN_CMD_JOINTS_PER_FRAME;
         int i1 = f->fd ? m : i0 + (lens[k] - CMD_HDR_BYTES) / 2;
         for (int i = i0; i < i1; ++i)
-            fw_can_put_bits(f->data, 16 + 16 * (i - i0), 16, (uint32_t)raw[i]);
+            bw_put(&w, (uint32_t)raw[i], CMD_VALUE_BITS);
+        bw_flush(&w);
     }
     *count = nf;
     return 0;
@@ -320,9 +424,11 @@ int fw_can_rx_state(fw_can_rx *rx, const fw_can_frame *f, fw_state *out)
     int fd = rx->cfg.variant == FW_CAN_FDBUS;
     int j0 = fd ? 0 : i, j1 = fd ? rx->cfg.n_joints : i + 1;
     double q[FW_MAX_JOINTS], qd[FW_MAX_JOINTS];
+    bit_reader r = {f->data, 0, 0};
+    unsigned counter = br_get(&r, COUNTER_BITS);
     for (int j = j0; j < j1; ++j) {
-        int at = 4 + JOINT_BITS * (j - j0);
-        int32_t rq = get_signed(f->data, at, Q_BITS), rqd = get_signed(f->data, at + Q_BITS, QD_BITS);
+        int32_t rq = br_get_signed(&r, Q_BITS);
+        int32_t rqd = br_get_signed(&r, QD_BITS);
         if (rq < -FW_CAN_Q_RAW_MAX || rqd < -FW_CAN_QD_RAW_MAX) {
             rx->bad_range++;
             return FW_CAN_E_RANGE;
@@ -331,7 +437,7 @@ int fw_can_rx_state(fw_can_rx *rx, const fw_can_frame *f, fw_state *out)
         qd[j] = rqd * FW_CAN_QD_RES;
     }
     uint32_t bit = 1u << i;
-    int e = counter_step(rx, fw_can_get_bits(f->data, 0, 4), bit);
+    int e = counter_step(rx, counter, bit);
     if (e)
         return e;
     for (int j = j0; j < j1; ++j) {
@@ -364,8 +470,10 @@ int fw_can_rx_command(fw_can_rx *rx, const fw_can_frame *f, int64_t ref_seq, fw_
     int m = cmd_values(&rx->cfg);
     int i0 = fd ? 0 : k * FW_CAN_CMD_JOINTS_PER_FRAME;
     int i1 = fd ? m : i0 + (lens[k] - CMD_HDR_BYTES) / 2;
-    uint32_t mode = fw_can_get_bits(f->data, 8, 8);
-    uint32_t echo = fw_can_get_bits(f->data, 4, 4);
+    bit_reader r = {f->data, 0, 0};
+    unsigned counter = br_get(&r, COUNTER_BITS);
+    uint32_t echo = br_get(&r, COUNTER_BITS);
+    uint32_t mode = br_get(&r, 8);
     if (mode > (uint32_t)FW_MODE_SAFE) {
         rx->bad_range++;
         return FW_CAN_E_RANGE;
@@ -373,22 +481,21 @@ int fw_can_rx_command(fw_can_rx *rx, const fw_can_frame *f, int64_t ref_seq, fw_
     double v[FW_MAX_JOINTS];
     for (int i = i0; i < i1; ++i) {
         if (tendon) {
-            uint32_t r = fw_can_get_bits(f->data, 16 + 16 * (i - i0), 16);
-            if (r > (uint32_t)FW_CAN_TENSION_RAW_MAX) {
+            uint32_t raw = br_get(&r, CMD_VALUE_BITS);
+            if (raw > (uint32_t)FW_CAN_TENSION_RAW_MAX) {
                 rx->bad_range++;
                 return FW_CAN_E_RANGE;
             }
-            v[i] = r * FW_CAN_TENSION_RES;
+            v[i] = raw * FW_CAN_TENSION_RES;
         } else {
-            int32_t r = get_signed(f->data, 16 + 16 * (i - i0), 16);
-            if (r < -FW_CAN_TAU_RAW_MAX) {
+            int32_t raw = br_get_signed(&r, CMD_VALUE_BITS);
+            if (raw < -FW_CAN_TAU_RAW_MAX) {
                 rx->bad_range++;
                 return FW_CAN_E_RANGE;
             }
-            v[i] = r * FW_CAN_TAU_RES;
+            v[i] = raw * FW_CAN_TAU_RES;
         }
     }
-    unsigned counter = fw_can_get_bits(f->data, 0, 4);
     /* The frames of one command must name the same state. */
     if (rx->collecting && counter == rx->counter && rx->mask && echo != ((uint64_t)rx->command.state_seq & 15u)) {
         rx->bad_range++;
