@@ -16,7 +16,7 @@
  * is packed and unpacked as a bit stream through a 64-bit accumulator that
  * moves 32 bits at a time, not bit by bit. Fields are at most 32 bits. */
 
-static uint32_t low_bits(uint32_t v, int len)
+static inline uint32_t low_bits(uint32_t v, int len)
 {
     return len >= 32 ? v : v & ((1u << len) - 1u);
 }
@@ -24,12 +24,12 @@ static uint32_t low_bits(uint32_t v, int len)
 /* Byte compositions: the compiler merges them into one word access where
  * the target has unaligned loads and stores, and they do not depend on the
  * host's byte order. */
-static uint32_t le_load32(const uint8_t *p)
+static inline uint32_t le_load32(const uint8_t *p)
 {
     return (uint32_t)p[0] | (uint32_t)p[1] << 8 | (uint32_t)p[2] << 16 | (uint32_t)p[3] << 24;
 }
 
-static void le_store32(uint8_t *p, uint32_t v)
+static inline void le_store32(uint8_t *p, uint32_t v)
 {
     p[0] = (uint8_t)v;
     p[1] = (uint8_t)(v >> 8);
@@ -43,7 +43,7 @@ typedef struct {
     int n;                       /* their count, < 32 between calls */
 } bit_writer;
 
-static void bw_put(bit_writer *w, uint32_t v, int len)
+static inline void bw_put(bit_writer *w, uint32_t v, int len)
 {
     w->acc |= (uint64_t)low_bits(v, len) << w->n;
     w->n += len;
@@ -76,7 +76,7 @@ typedef struct {
     int n;                       /* their count */
 } bit_reader;
 
-static uint32_t br_get(bit_reader *r, int len)
+static inline uint32_t br_get(bit_reader *r, int len)
 {
     if (r->n < len) {
         r->acc |= (uint64_t)le_load32(r->p) << r->n;
@@ -90,13 +90,13 @@ static uint32_t br_get(bit_reader *r, int len)
 }
 
 /* Two's complement field of len bits (2..32) to int32. */
-static int32_t sign_extend(uint32_t u, int len)
+static inline int32_t sign_extend(uint32_t u, int len)
 {
     uint32_t sign = 1u << (len - 1);
     return (int32_t)(u ^ sign) - (int32_t)sign;
 }
 
-static int32_t br_get_signed(bit_reader *r, int len)
+static inline int32_t br_get_signed(bit_reader *r, int len)
 {
     return sign_extend(br_get(r, len), len);
 }
@@ -187,9 +187,51 @@ static int cmd_values(const fw_can_cfg *cfg)
     return cfg->robot == FW_CAN_ROBOT_XJOINT ? cfg->n_tendons : cfg->n_joints;
 }
 
-static int state_fd_len(int n)
+/* The frames of one direction have consecutive IDs from the first one's. */
+static uint32_t state_id0(const fw_can_cfg *cfg)
 {
-    return fw_busload_fd_len_round_up((COUNTER_BITS + JOINT_BITS * n + 7) / 8);
+    return fw_can_base_id(cfg->robot) +
+           (cfg->variant == FW_CAN_FDBUS ? FW_CAN_OFS_STATE_FD + (uint32_t)cfg->n_joints : FW_CAN_OFS_STATE);
+}
+
+static int state_count(const fw_can_cfg *cfg)
+{
+    return cfg->variant == FW_CAN_FDBUS ? 1 : cfg->n_joints;
+}
+
+static int state_len(const fw_can_cfg *cfg)
+{
+    return cfg->variant == FW_CAN_FDBUS
+               ? fw_busload_fd_len_round_up((COUNTER_BITS + JOINT_BITS * cfg->n_joints + 7) / 8)
+               : 6;
+}
+
+static uint32_t command_id0(const fw_can_cfg *cfg)
+{
+    return fw_can_base_id(cfg->robot) + (cfg->variant == FW_CAN_FDBUS ? FW_CAN_OFS_CMD_FD : FW_CAN_OFS_CMD);
+}
+
+static int command_count(const fw_can_cfg *cfg)
+{
+    return cfg->variant == FW_CAN_FDBUS
+               ? 1
+               : (cmd_values(cfg) + FW_CAN_CMD_JOINTS_PER_FRAME - 1) / FW_CAN_CMD_JOINTS_PER_FRAME;
+}
+
+/* Values in command frame k. */
+static int command_frame_values(const fw_can_cfg *cfg, int k)
+{
+    int m = cmd_values(cfg);
+    if (cfg->variant == FW_CAN_FDBUS)
+        return m;
+    int in_frame = m - k * FW_CAN_CMD_JOINTS_PER_FRAME;
+    return in_frame > FW_CAN_CMD_JOINTS_PER_FRAME ? FW_CAN_CMD_JOINTS_PER_FRAME : in_frame;
+}
+
+static int command_len(const fw_can_cfg *cfg, int k)
+{
+    int bytes = CMD_HDR_BYTES + 2 * command_frame_values(cfg, k);
+    return cfg->variant == FW_CAN_FDBUS ? fw_busload_fd_len_round_up(bytes) : bytes;
 }
 
 int fw_can_state_frames(const fw_can_cfg *cfg, uint32_t *ids, uint8_t *lens, int max)
@@ -197,16 +239,14 @@ int fw_can_state_frames(const fw_can_cfg *cfg, uint32_t *ids, uint8_t *lens, int
     int e = fw_can_cfg_check(cfg);
     if (e)
         return e;
-    uint32_t base = fw_can_base_id(cfg->robot);
-    int count = cfg->variant == FW_CAN_FDBUS ? 1 : cfg->n_joints;
+    int count = state_count(cfg);
     if ((ids || lens) && max < count)
         return FW_CAN_E_ARG;
     for (int j = 0; j < count; ++j) {
         if (ids)
-            ids[j] = cfg->variant == FW_CAN_FDBUS ? base + FW_CAN_OFS_STATE_FD + (uint32_t)cfg->n_joints
-                                                 : base + FW_CAN_OFS_STATE + (uint32_t)j;
+            ids[j] = state_id0(cfg) + (uint32_t)j;
         if (lens)
-            lens[j] = (uint8_t)(cfg->variant == FW_CAN_FDBUS ? state_fd_len(cfg->n_joints) : 6);
+            lens[j] = (uint8_t)state_len(cfg);
     }
     return count;
 }
@@ -216,22 +256,14 @@ int fw_can_command_frames(const fw_can_cfg *cfg, uint32_t *ids, uint8_t *lens, i
     int e = fw_can_cfg_check(cfg);
     if (e)
         return e;
-    uint32_t base = fw_can_base_id(cfg->robot);
-    int m = cmd_values(cfg);
-    int count = cfg->variant == FW_CAN_FDBUS
-                    ? 1
-                    : (m + FW_CAN_CMD_JOINTS_PER_FRAME - 1) / FW_CAN_CMD_JOINTS_PER_FRAME;
+    int count = command_count(cfg);
     if ((ids || lens) && max < count)
         return FW_CAN_E_ARG;
     for (int k = 0; k < count; ++k) {
-        int in_frame = m - k * FW_CAN_CMD_JOINTS_PER_FRAME;
-        if (in_frame > FW_CAN_CMD_JOINTS_PER_FRAME)
-            in_frame = FW_CAN_CMD_JOINTS_PER_FRAME;
         if (ids)
-            ids[k] = cfg->variant == FW_CAN_FDBUS ? base + FW_CAN_OFS_CMD_FD : base + FW_CAN_OFS_CMD + (uint32_t)k;
+            ids[k] = command_id0(cfg) + (uint32_t)k;
         if (lens)
-            lens[k] = (uint8_t)(cfg->variant == FW_CAN_FDBUS ? fw_busload_fd_len_round_up(CMD_HDR_BYTES + 2 * m)
-                                                             : CMD_HDR_BYTES + 2 * in_frame);
+            lens[k] = (uint8_t)command_len(cfg, k);
     }
     return count;
 }
@@ -334,20 +366,27 @@ int fw_can_rx_init(fw_can_rx *rx, const fw_can_cfg *cfg)
     return 0;
 }
 
-/* Index of f among the frames (ids/lens), FW_CAN_E_ID or FW_CAN_E_DLC. */
-static int find_frame(fw_can_rx *rx, const fw_can_frame *f, const uint32_t *ids, const uint8_t *lens, int nf)
+/* Index of f among the nf frames from ID id0 (len_of gives their lengths),
+ * FW_CAN_E_ID or FW_CAN_E_DLC. */
+static int find_frame(fw_can_rx *rx, const fw_can_frame *f, uint32_t id0, int nf,
+                      int (*len_of)(const fw_can_cfg *, int))
 {
-    for (int i = 0; i < nf; ++i) {
-        if (f->id != ids[i])
-            continue;
-        if (f->len != lens[i] || (f->fd != 0) != (rx->cfg.variant == FW_CAN_FDBUS)) {
-            rx->bad_dlc++;
-            return FW_CAN_E_DLC;
-        }
-        return i;
+    uint32_t i = f->id - id0;   /* wraps for IDs below id0 */
+    if (i >= (uint32_t)nf) {
+        rx->bad_id++;
+        return FW_CAN_E_ID;
     }
-    rx->bad_id++;
-    return FW_CAN_E_ID;
+    if (f->len != len_of(&rx->cfg, (int)i) || (f->fd != 0) != (rx->cfg.variant == FW_CAN_FDBUS)) {
+        rx->bad_dlc++;
+        return FW_CAN_E_DLC;
+    }
+    return (int)i;
+}
+
+static int state_len_of(const fw_can_cfg *cfg, int i)
+{
+    (void)i;
+    return state_len(cfg);
 }
 
 /* Counter rules of fw_can.h for frame `bit` with counter k: FW_CAN_E_REPEATED,
@@ -411,14 +450,13 @@ static int complete_set(fw_can_rx *rx, uint32_t bit, int nf)
 
 int fw_can_rx_state(fw_can_rx *rx, const fw_can_frame *f, fw_state *out)
 {
-    uint32_t ids[FW_CAN_MAX_FRAMES];
-    uint8_t lens[FW_CAN_MAX_FRAMES];
     if (!rx || !f || !out)
         return FW_CAN_E_ARG;
-    int nf = fw_can_state_frames(&rx->cfg, ids, lens, FW_CAN_MAX_FRAMES);
-    if (nf < 0)
-        return nf;
-    int i = find_frame(rx, f, ids, lens, nf);
+    int e = fw_can_cfg_check(&rx->cfg);
+    if (e)
+        return e;
+    int nf = state_count(&rx->cfg);
+    int i = find_frame(rx, f, state_id0(&rx->cfg), nf, state_len_of);
     if (i < 0)
         return i;
     int fd = rx->cfg.variant == FW_CAN_FDBUS;
@@ -437,7 +475,7 @@ int fw_can_rx_state(fw_can_rx *rx, const fw_can_frame *f, fw_state *out)
         qd[j] = rqd * FW_CAN_QD_RES;
     }
     uint32_t bit = 1u << i;
-    int e = counter_step(rx, counter, bit);
+    e = counter_step(rx, counter, bit);
     if (e)
         return e;
     for (int j = j0; j < j1; ++j) {
@@ -455,21 +493,19 @@ int fw_can_rx_state(fw_can_rx *rx, const fw_can_frame *f, fw_state *out)
 
 int fw_can_rx_command(fw_can_rx *rx, const fw_can_frame *f, int64_t ref_seq, fw_command *out)
 {
-    uint32_t ids[FW_CAN_MAX_FRAMES];
-    uint8_t lens[FW_CAN_MAX_FRAMES];
     if (!rx || !f || !out)
         return FW_CAN_E_ARG;
-    int nf = fw_can_command_frames(&rx->cfg, ids, lens, FW_CAN_MAX_FRAMES);
-    if (nf < 0)
-        return nf;
-    int k = find_frame(rx, f, ids, lens, nf);
+    int e = fw_can_cfg_check(&rx->cfg);
+    if (e)
+        return e;
+    int nf = command_count(&rx->cfg);
+    int k = find_frame(rx, f, command_id0(&rx->cfg), nf, command_len);
     if (k < 0)
         return k;
     int tendon = rx->cfg.robot == FW_CAN_ROBOT_XJOINT;
     int fd = rx->cfg.variant == FW_CAN_FDBUS;
-    int m = cmd_values(&rx->cfg);
     int i0 = fd ? 0 : k * FW_CAN_CMD_JOINTS_PER_FRAME;
-    int i1 = fd ? m : i0 + (lens[k] - CMD_HDR_BYTES) / 2;
+    int i1 = i0 + command_frame_values(&rx->cfg, k);
     bit_reader r = {f->data, 0, 0};
     unsigned counter = br_get(&r, COUNTER_BITS);
     uint32_t echo = br_get(&r, COUNTER_BITS);
@@ -502,7 +538,7 @@ int fw_can_rx_command(fw_can_rx *rx, const fw_can_frame *f, int64_t ref_seq, fw_
         return FW_CAN_E_RANGE;
     }
     uint32_t bit = 1u << k;
-    int e = counter_step(rx, counter, bit);
+    e = counter_step(rx, counter, bit);
     if (e)
         return e;
     if (rx->mask == 0)

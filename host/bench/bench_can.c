@@ -1,7 +1,7 @@
 /* bench_can: the firmware's CAN codec (firmware/core/fw_can.h) through its
  * public API only, so the same file links against any version of fw_can.c.
- * host/bench/can_codec.py builds it against the current codec and against an
- * older one (symbols renamed) and compares the two.
+ * host/bench/can_codec.py builds one binary with the current codec and one
+ * with an older one, and compares the two.
  *
  *   bench_can dump SEED                 every encode and decode result of a
  *                                       seeded random run (all robots, joint
@@ -9,9 +9,9 @@
  *                                       as text: two codecs agree when the
  *                                       dumps are identical
  *   bench_can tick ROBOT VARIANT N ITERS  ITERS firmware-side codec ticks
- *                                       (codec_tick: decode one state, encode
- *                                       one command), for callgrind
- *   bench_can time ROBOT VARIANT N ITERS REPS  median wall ns per codec_tick
+ *                                       (bench_codec_tick: decode one state,
+ *                                       encode one command), for callgrind
+ *   bench_can time ROBOT VARIANT N ITERS REPS  median wall ns per tick
  *
  * ROBOT 0 arm2, 1 puma560, 2 xjoint; VARIANT 0 classic, 1 CAN FD. */
 #define _POSIX_C_SOURCE 200809L
@@ -22,46 +22,23 @@
 #include <string.h>
 #include <time.h>
 
+#include "bench_can_tick.h"
 #include "fw_can.h"
-
-/* xorshift64*: the same sequence on every machine. */
-static uint64_t rng_state = 1;
-static uint64_t rng_u64(void)
-{
-    rng_state ^= rng_state >> 12;
-    rng_state ^= rng_state << 25;
-    rng_state ^= rng_state >> 27;
-    return rng_state * 2685821657736338717ull;
-}
-static double rng_uniform(double lo, double hi) { return lo + (hi - lo) * (double)(rng_u64() >> 11) * 0x1p-53; }
-static int rng_int(int n) { return (int)(rng_u64() % (uint64_t)n); }
 
 /* A value near v with a few special cases: range ends, steps halfway
  * between two raw values (rounding ties), non-finite. */
 static double pick(double range, double res, long raw_max, int unsigned_)
 {
     double lo = unsigned_ ? 0.0 : -range;
-    switch (rng_int(16)) {
-    case 0: return (unsigned_ ? 1 : (rng_int(2) ? 1 : -1)) * (double)raw_max * res;
-    case 1: return (unsigned_ ? 1 : (rng_int(2) ? 1 : -1)) * ((double)raw_max + 0.5) * res;
-    case 2: return ((double)(rng_int(2000) - (unsigned_ ? 0 : 1000)) + 0.5) * res;
-    case 3: return nextafter(((double)rng_int(2000) + 0.5) * res, rng_int(2) ? INFINITY : -INFINITY);
-    case 4: return rng_int(2) ? NAN : (rng_int(2) ? INFINITY : -INFINITY);
-    case 5: return unsigned_ ? -rng_uniform(0.0, 0.6) * res : 0.0;
-    default: return rng_uniform(lo, range);
+    switch (bench_rng_int(16)) {
+    case 0: return (unsigned_ ? 1 : (bench_rng_int(2) ? 1 : -1)) * (double)raw_max * res;
+    case 1: return (unsigned_ ? 1 : (bench_rng_int(2) ? 1 : -1)) * ((double)raw_max + 0.5) * res;
+    case 2: return ((double)(bench_rng_int(2000) - (unsigned_ ? 0 : 1000)) + 0.5) * res;
+    case 3: return nextafter(((double)bench_rng_int(2000) + 0.5) * res, bench_rng_int(2) ? INFINITY : -INFINITY);
+    case 4: return bench_rng_int(2) ? NAN : (bench_rng_int(2) ? INFINITY : -INFINITY);
+    case 5: return unsigned_ ? -bench_rng_uniform(0.0, 0.6) * res : 0.0;
+    default: return bench_rng_uniform(lo, range);
     }
-}
-
-static fw_can_cfg make_cfg(int robot, int variant, int n)
-{
-    fw_can_cfg c;
-    memset(&c, 0, sizeof c);
-    c.robot = (fw_can_robot)robot;
-    c.variant = (fw_can_variant)variant;
-    c.n_joints = n;
-    c.n_tendons = robot == FW_CAN_ROBOT_XJOINT ? FW_MAX_TENDONS : 0;
-    c.period_s = 1e-3;
-    return c;
 }
 
 static void print_frames(const char *what, int rc, const fw_can_frame *f, int count)
@@ -87,8 +64,8 @@ static void print_rx(const fw_can_rx *rx)
 static void random_state(const fw_can_cfg *c, fw_state *s)
 {
     memset(s, 0, sizeof *s);
-    s->n = rng_int(20) ? c->n_joints : rng_int(FW_MAX_JOINTS + 1);
-    s->seq = rng_int(4) ? (int64_t)rng_int(1 << 20) : (int64_t)rng_u64();
+    s->n = bench_rng_int(20) ? c->n_joints : bench_rng_int(FW_MAX_JOINTS + 1);
+    s->seq = bench_rng_int(4) ? (int64_t)bench_rng_int(1 << 20) : (int64_t)bench_rng_u64();
     for (int j = 0; j < c->n_joints; ++j) {
         s->q_rad[j] = pick(83.9, FW_CAN_Q_RES, FW_CAN_Q_RAW_MAX, 0);
         s->qd_rad_s[j] = pick(52.43, FW_CAN_QD_RES, FW_CAN_QD_RAW_MAX, 0);
@@ -101,10 +78,10 @@ static void random_command(const fw_can_cfg *c, fw_command *m)
     int tendon = c->robot == FW_CAN_ROBOT_XJOINT;
     m->n = tendon ? 0 : c->n_joints;
     m->num_tendons = tendon ? c->n_tendons : 0;
-    if (!rng_int(20))
-        m->n = rng_int(FW_MAX_JOINTS + 1);
-    m->mode = (fw_command_mode)(rng_int(10) ? rng_int(2) : rng_int(4) - 1);
-    m->state_seq = rng_int(4) ? (int64_t)rng_int(1 << 20) : (int64_t)rng_u64();
+    if (!bench_rng_int(20))
+        m->n = bench_rng_int(FW_MAX_JOINTS + 1);
+    m->mode = (fw_command_mode)(bench_rng_int(10) ? bench_rng_int(2) : bench_rng_int(4) - 1);
+    m->state_seq = bench_rng_int(4) ? (int64_t)bench_rng_int(1 << 20) : (int64_t)bench_rng_u64();
     for (int i = 0; i < FW_MAX_JOINTS; ++i)
         m->tau_nm[i] = pick(327.7, FW_CAN_TAU_RES, FW_CAN_TAU_RAW_MAX, 0);
     for (int i = 0; i < FW_MAX_TENDONS; ++i)
@@ -114,16 +91,16 @@ static void random_command(const fw_can_cfg *c, fw_command *m)
 /* A received frame: one of the encoded ones (possibly altered), or noise. */
 static void random_rx_frame(const fw_can_frame *pool, int npool, fw_can_frame *g)
 {
-    *g = pool[rng_int(npool)];
-    switch (rng_int(8)) {
-    case 0: g->data[rng_int(g->len ? g->len : 1)] ^= (uint8_t)(1u << rng_int(8)); break;
-    case 1: g->data[0] = (uint8_t)((g->data[0] & 0xF0u) | (unsigned)rng_int(16)); break;
-    case 2: g->len = (uint8_t)rng_int(FW_CAN_MAX_LEN + 1); break;
+    *g = pool[bench_rng_int(npool)];
+    switch (bench_rng_int(8)) {
+    case 0: g->data[bench_rng_int(g->len ? g->len : 1)] ^= (uint8_t)(1u << bench_rng_int(8)); break;
+    case 1: g->data[0] = (uint8_t)((g->data[0] & 0xF0u) | (unsigned)bench_rng_int(16)); break;
+    case 2: g->len = (uint8_t)bench_rng_int(FW_CAN_MAX_LEN + 1); break;
     case 3: g->fd ^= 1u; break;
-    case 4: g->id = (uint32_t)rng_int(0x800); break;
+    case 4: g->id = (uint32_t)bench_rng_int(0x800); break;
     case 5:
         for (int b = 0; b < FW_CAN_MAX_LEN; ++b)
-            g->data[b] = (uint8_t)rng_u64();
+            g->data[b] = (uint8_t)bench_rng_u64();
         break;
     default: break;
     }
@@ -151,7 +128,7 @@ enum { POOL = 64 };
 
 static void dump_config(int robot, int variant, int n)
 {
-    fw_can_cfg c = make_cfg(robot, variant, n);
+    fw_can_cfg c = bench_cfg(robot, variant, n);
     fw_can_frame spool[POOL * FW_CAN_MAX_FRAMES], cpool[POOL * FW_CAN_MAX_FRAMES], f[FW_CAN_MAX_FRAMES];
     int ns = 0, nc = 0;
     printf("config %d %d %d\n", robot, variant, n);
@@ -165,7 +142,7 @@ static void dump_config(int robot, int variant, int n)
         for (int i = 0; i < count && ns < POOL * FW_CAN_MAX_FRAMES; ++i)
             spool[ns++] = f[i];
         random_command(&c, &m);
-        unsigned counter = (unsigned)rng_u64();
+        unsigned counter = (unsigned)bench_rng_u64();
         count = -1;
         rc = fw_can_encode_command(&c, &m, counter, f, FW_CAN_MAX_FRAMES, &count);
         print_frames("cmd", rc, f, count);
@@ -192,7 +169,7 @@ static void dump_config(int robot, int variant, int n)
             ref_seq = out.seq;
         }
         random_rx_frame(cpool, nc, &g);
-        rc = fw_can_rx_command(&crx, &g, ref_seq + rng_int(3), &cmd);
+        rc = fw_can_rx_command(&crx, &g, ref_seq + bench_rng_int(3), &cmd);
         printf("rx_cmd %d\n", rc);
         if (rc > 0 && (rc & FW_CAN_READY))
             print_command(&cmd);
@@ -203,11 +180,11 @@ static void dump_config(int robot, int variant, int n)
 
 static int dump(uint64_t seed)
 {
-    rng_state = seed ? seed : 1;
+    bench_rng_state = seed ? seed : 1;
     for (int robot = 0; robot < 3; ++robot)
         for (int n = 1; n <= FW_MAX_JOINTS; ++n)
             for (int variant = 0; variant < 2; ++variant) {
-                fw_can_cfg c = make_cfg(robot, variant, n);
+                fw_can_cfg c = bench_cfg(robot, variant, n);
                 if (fw_can_cfg_check(&c) == 0)
                     dump_config(robot, variant, n);
             }
@@ -215,89 +192,15 @@ static int dump(uint64_t seed)
     for (int k = 0; k < 20000; ++k) {
         uint8_t d[FW_CAN_MAX_LEN];
         for (int b = 0; b < FW_CAN_MAX_LEN; ++b)
-            d[b] = (uint8_t)rng_u64();
-        int len = rng_int(36), start = rng_int(8 * FW_CAN_MAX_LEN - 32);
-        uint32_t v = (uint32_t)rng_u64();
+            d[b] = (uint8_t)bench_rng_u64();
+        int len = bench_rng_int(36), start = bench_rng_int(8 * FW_CAN_MAX_LEN - 32);
+        uint32_t v = (uint32_t)bench_rng_u64();
         printf("bits %d %d %08" PRIx32 " %08" PRIx32, start, len, v, fw_can_get_bits(d, start, len));
         fw_can_put_bits(d, start, len, v);
         for (int b = 0; b < FW_CAN_MAX_LEN; ++b)
             printf("%02x", d[b]);
         printf("\n");
     }
-    return 0;
-}
-
-/* ---- the firmware side of one tick ---- */
-
-enum { SETS = 16 };
-
-typedef struct {
-    fw_can_cfg cfg;
-    fw_can_frame state[SETS][FW_CAN_MAX_FRAMES];
-    int nstate;
-    fw_command cmd[SETS];
-    fw_can_rx rx;
-    fw_can_frame out[FW_CAN_MAX_FRAMES];
-    uint64_t check;
-} tick_data;
-
-static int tick_setup(tick_data *t, int robot, int variant, int n)
-{
-    memset(t, 0, sizeof *t);
-    t->cfg = make_cfg(robot, variant, n);
-    if (fw_can_rx_init(&t->rx, &t->cfg))
-        return -1;
-    rng_state = 11;
-    for (int k = 0; k < SETS; ++k) {
-        fw_state s;
-        memset(&s, 0, sizeof s);
-        s.n = n;
-        s.seq = k;
-        for (int j = 0; j < n; ++j) {
-            s.q_rad[j] = rng_uniform(-3.0, 3.0);
-            s.qd_rad_s[j] = rng_uniform(-10.0, 10.0);
-        }
-        if (fw_can_encode_state(&t->cfg, &s, t->state[k], FW_CAN_MAX_FRAMES, &t->nstate))
-            return -1;
-        fw_command *m = &t->cmd[k];
-        memset(m, 0, sizeof *m);
-        m->state_seq = k;
-        m->mode = FW_MODE_TORQUE;
-        if (robot == FW_CAN_ROBOT_XJOINT) {
-            m->num_tendons = FW_MAX_TENDONS;
-            for (int i = 0; i < FW_MAX_TENDONS; ++i)
-                m->tension_n[i] = rng_uniform(0.0, 600.0);
-        } else {
-            m->n = n;
-            for (int j = 0; j < n; ++j)
-                m->tau_nm[j] = rng_uniform(-300.0, 300.0);
-        }
-    }
-    return 0;
-}
-
-/* What the firmware does with the codec each tick: the state frames of tick
- * k in, the command answering it out. */
-__attribute__((noinline)) int codec_tick(tick_data *t, unsigned k)
-{
-    fw_state s;
-    int rc = 0, count = 0;
-    const fw_can_frame *in = t->state[k % SETS];
-    for (int i = 0; i < t->nstate; ++i)
-        rc = fw_can_rx_state(&t->rx, &in[i], &s);
-    if (!(rc > 0 && (rc & FW_CAN_READY)))
-        return -1;
-    if (fw_can_encode_command(&t->cfg, &t->cmd[k % SETS], k, t->out, FW_CAN_MAX_FRAMES, &count))
-        return -1;
-    t->check = t->check * 31u + (uint64_t)s.seq + t->out[0].data[2];
-    return 0;
-}
-
-static int run_ticks(tick_data *t, unsigned k0, unsigned iters)
-{
-    for (unsigned k = k0; k < k0 + iters; ++k)
-        if (codec_tick(t, k))
-            return -1;
     return 0;
 }
 
@@ -314,7 +217,7 @@ static int cmp_double(const void *a, const void *b)
     return (x > y) - (x < y);
 }
 
-static tick_data g_tick;
+static bench_tick g_tick;
 
 int main(int argc, char **argv)
 {
@@ -322,12 +225,12 @@ int main(int argc, char **argv)
         return dump(strtoull(argv[2], NULL, 10));
     if ((argc == 6 && !strcmp(argv[1], "tick")) || (argc == 7 && !strcmp(argv[1], "time"))) {
         unsigned iters = (unsigned)strtoul(argv[5], NULL, 10);
-        if (tick_setup(&g_tick, atoi(argv[2]), atoi(argv[3]), atoi(argv[4])) || iters == 0) {
+        if (bench_tick_setup(&g_tick, atoi(argv[2]), atoi(argv[3]), atoi(argv[4])) || iters == 0) {
             fprintf(stderr, "bench_can: bad configuration or ITERS\n");
             return 2;
         }
-        if (argv[1][1] == 'i') {
-            if (run_ticks(&g_tick, 0, iters)) {
+        if (!strcmp(argv[1], "tick")) {
+            if (bench_run_ticks(&g_tick, 0, iters)) {
                 fprintf(stderr, "bench_can: a tick failed\n");
                 return 1;
             }
@@ -344,7 +247,7 @@ int main(int argc, char **argv)
         unsigned k = 0;
         for (int r = 0; r < reps; ++r, k += iters) {
             double t0 = now_ns();
-            if (run_ticks(&g_tick, k, iters))
+            if (bench_run_ticks(&g_tick, k, iters))
                 return 1;
             ns[r] = (now_ns() - t0) / iters;
         }
