@@ -2,7 +2,6 @@
  * static sizes, loops bounded by the frame length and FW_MAX_JOINTS. */
 #include "fw_can.h"
 
-#include <math.h>
 #include <string.h>
 
 #define COUNTER_BITS 4

@@ -104,3 +104,12 @@ bench-puma: bench-puma-build
 	$(PY) host/tools/bench.py --build $(BUILD) --out $(OUT) --only puma560
 
 bench: bench-puma-build
+
+# The CAN codec's cost, now against its bit-by-bit base, with the check that
+# both give the same frames: host/bench/can_codec.py, table in docs/can-codec.md.
+# Its own tools come through `deps` with this package list.
+BENCH_CAN_PKGS := gcc-arm-none-eabi libnewlib-arm-none-eabi qemu-system-arm valgrind
+.PHONY: bench-can
+bench-can:
+	@$(MAKE) --no-print-directory deps DEB_PKGS="$(BENCH_CAN_PKGS)"
+	$(PY) host/bench/can_codec.py --build $(BUILD) --doc docs/can-codec.md

@@ -11,6 +11,8 @@
  *   bench_can tick ROBOT VARIANT N ITERS  ITERS firmware-side codec ticks
  *                                       (bench_codec_tick: decode one state,
  *                                       encode one command), for callgrind
+ *   bench_can link ROBOT VARIANT N ITERS  ITERS ticks of both ends of the link
+ *                                       (bench_link_tick)
  *   bench_can time ROBOT VARIANT N ITERS REPS  median wall ns per tick
  *
  * ROBOT 0 arm2, 1 puma560, 2 xjoint; VARIANT 0 classic, 1 CAN FD. */
@@ -223,14 +225,15 @@ int main(int argc, char **argv)
 {
     if (argc == 3 && !strcmp(argv[1], "dump"))
         return dump(strtoull(argv[2], NULL, 10));
-    if ((argc == 6 && !strcmp(argv[1], "tick")) || (argc == 7 && !strcmp(argv[1], "time"))) {
+    int link = argc == 6 && !strcmp(argv[1], "link");
+    if ((argc == 6 && !strcmp(argv[1], "tick")) || link || (argc == 7 && !strcmp(argv[1], "time"))) {
         unsigned iters = (unsigned)strtoul(argv[5], NULL, 10);
         if (bench_tick_setup(&g_tick, atoi(argv[2]), atoi(argv[3]), atoi(argv[4])) || iters == 0) {
             fprintf(stderr, "bench_can: bad configuration or ITERS\n");
             return 2;
         }
-        if (!strcmp(argv[1], "tick")) {
-            if (bench_run_ticks(&g_tick, 0, iters)) {
+        if (argc == 6) {
+            if (bench_run_ticks(&g_tick, 0, iters, link)) {
                 fprintf(stderr, "bench_can: a tick failed\n");
                 return 1;
             }
@@ -247,7 +250,7 @@ int main(int argc, char **argv)
         unsigned k = 0;
         for (int r = 0; r < reps; ++r, k += iters) {
             double t0 = now_ns();
-            if (bench_run_ticks(&g_tick, k, iters))
+            if (bench_run_ticks(&g_tick, k, iters, 0))
                 return 1;
             ns[r] = (now_ns() - t0) / iters;
         }
@@ -256,7 +259,7 @@ int main(int argc, char **argv)
         return 0;
     }
     fprintf(stderr,
-            "usage: bench_can dump SEED | tick ROBOT VARIANT N ITERS | time ROBOT VARIANT N ITERS REPS\n"
+            "usage: bench_can dump SEED | tick|link ROBOT VARIANT N ITERS | time ROBOT VARIANT N ITERS REPS\n"
             "  ROBOT 0 arm2, 1 puma560, 2 xjoint; VARIANT 0 classic, 1 CAN FD\n");
     return 2;
 }

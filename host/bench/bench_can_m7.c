@@ -5,7 +5,8 @@
  * one instruction advances the virtual clock by 1 ns, and SysTick counts that
  * clock. The ratio of SysTick counts to instructions comes from a loop of a
  * known instruction count, so the figures do not assume the board's clock.
- * Prints "robot variant n instructions_per_tick" lines over semihosting.
+ * Prints "robot variant n codec_tick link_tick" lines (instructions per
+ * bench_codec_tick and per bench_link_tick) over semihosting.
  * A benchmark harness, not the MCU firmware: only the vector table, the FPU
  * and SysTick. */
 #include <stdint.h>
@@ -90,24 +91,27 @@ int main(void)
     put_str(" instructions\n");
     static const int cfgs[][3] = {{1, 1, 6}, {1, 0, 6}, {0, 1, 2}, {0, 0, 2}, {2, 1, 2}, {2, 0, 2}, {2, 1, 6}};
     for (unsigned c = 0; c < sizeof cfgs / sizeof cfgs[0]; ++c) {
-        if (bench_tick_setup(&g_tick, cfgs[c][0], cfgs[c][1], cfgs[c][2]))
-            return 1;
-        if (bench_run_ticks(&g_tick, 0, BENCH_SETS))   /* the receiver past its first set */
-            return 1;
-        t0 = systick_now();
-        if (bench_run_ticks(&g_tick, BENCH_SETS, ITERS))
-            return 1;
-        uint32_t dt = systick_since(t0);
-        /* instructions per tick, to 0.1: dt * (2 CAL_LOOPS / cal) / ITERS */
-        uint64_t tenths = ((uint64_t)dt * 2u * CAL_LOOPS * 10u + (uint64_t)cal * ITERS / 2u) / ((uint64_t)cal * ITERS);
         for (int k = 0; k < 3; ++k) {
             put_uint((uint64_t)cfgs[c][k]);
             put_str(" ");
         }
-        put_uint(tenths / 10u);
-        put_str(".");
-        put_uint(tenths % 10u);
-        put_str("\n");
+        for (int link = 0; link < 2; ++link) {
+            if (bench_tick_setup(&g_tick, cfgs[c][0], cfgs[c][1], cfgs[c][2]))
+                return 1;
+            if (bench_run_ticks(&g_tick, 0, BENCH_SETS, link))   /* the receivers past their first set */
+                return 1;
+            t0 = systick_now();
+            if (bench_run_ticks(&g_tick, BENCH_SETS, ITERS, link))
+                return 1;
+            uint32_t dt = systick_since(t0);
+            /* instructions per tick, to 0.1: dt * (2 CAL_LOOPS / cal) / ITERS */
+            uint64_t tenths =
+                ((uint64_t)dt * 2u * CAL_LOOPS * 10u + (uint64_t)cal * ITERS / 2u) / ((uint64_t)cal * ITERS);
+            put_uint(tenths / 10u);
+            put_str(".");
+            put_uint(tenths % 10u);
+            put_str(link ? "\n" : " ");
+        }
     }
     return 0;
 }

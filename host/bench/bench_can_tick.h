@@ -24,7 +24,9 @@ typedef struct {
     fw_can_frame state[BENCH_SETS][FW_CAN_MAX_FRAMES];   /* the plant's frames of tick k % BENCH_SETS */
     int nstate;
     fw_command cmd[BENCH_SETS];                          /* the commands answering them */
-    fw_can_rx rx;
+    fw_state states[BENCH_SETS];                         /* the plant's states */
+    fw_can_rx rx;                                        /* the firmware's state receiver */
+    fw_can_rx plant_rx;                                  /* the plant's command receiver */
     fw_can_frame out[FW_CAN_MAX_FRAMES];
     uint64_t check;                                      /* keeps the results alive */
 } bench_tick;
@@ -36,7 +38,12 @@ int bench_tick_setup(bench_tick *t, int robot, int variant, int n);
  * out (fw_can_encode_command). 0, or -1 if the codec refused anything. */
 int bench_codec_tick(bench_tick *t, unsigned k);
 
-/* Ticks k0 .. k0 + iters - 1; 0 or -1. */
-int bench_run_ticks(bench_tick *t, unsigned k0, unsigned iters);
+/* Both ends of the link: the plant encodes the state of tick k, the
+ * firmware decodes it and encodes the command, the plant decodes that. */
+int bench_link_tick(bench_tick *t, unsigned k);
+
+/* Ticks k0 .. k0 + iters - 1 of bench_codec_tick (link = 0) or
+ * bench_link_tick (link = 1); 0 or -1. */
+int bench_run_ticks(bench_tick *t, unsigned k0, unsigned iters, int link);
 
 #endif

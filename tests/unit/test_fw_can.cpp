@@ -537,4 +537,29 @@ TEST(Codec, ConfigurationChecks)
     EXPECT_EQ(fw_can_cfg_check(&c), FW_CAN_E_CFG);
 }
 
+
+// The public field helpers against the definition, one bit at a time: bit b
+// of a frame is bit b % 8 of byte b / 8; no other bit changes.
+TEST(Codec, FieldHelpersFollowTheBitDefinition)
+{
+    std::mt19937_64 rng(3);
+    for (int k = 0; k < 20000; ++k) {
+        uint8_t d[FW_CAN_MAX_LEN], want[FW_CAN_MAX_LEN];
+        for (auto& b : d)
+            b = static_cast<uint8_t>(rng());
+        const int len = static_cast<int>(rng() % 33), start = static_cast<int>(rng() % (8 * FW_CAN_MAX_LEN - 31));
+        const uint32_t v = static_cast<uint32_t>(rng());
+        uint32_t got_want = 0;
+        std::memcpy(want, d, sizeof d);
+        for (int i = 0; i < len; ++i) {
+            const int b = start + i;
+            got_want |= static_cast<uint32_t>(d[b / 8] >> (b % 8) & 1u) << i;
+            want[b / 8] = static_cast<uint8_t>((want[b / 8] & ~(1u << (b % 8))) | (v >> i & 1u) << (b % 8));
+        }
+        ASSERT_EQ(fw_can_get_bits(d, start, len), got_want) << start << " " << len;
+        fw_can_put_bits(d, start, len, v);
+        ASSERT_EQ(0, std::memcmp(d, want, sizeof d)) << start << " " << len;
+    }
+}
+
 }  // namespace
