@@ -85,6 +85,10 @@ DECODER = textwrap.dedent("""
     for name, sigs in req["encode"]:
         m = db.get_message_by_name(name)
         out["encoded"].append([m.frame_id, m.length, m.encode(sigs, strict=True).hex()])
+    out["picked"] = []
+    for fid, values in req.get("encode_picked", []):   # the message's signals out of all the values
+        m = db.get_message_by_frame_id(fid)
+        out["picked"].append(m.encode({s.name: values[s.name] for s in m.signals}, strict=True).hex())
     json.dump(out, sys.stdout)
 """)
 
@@ -138,9 +142,10 @@ def parse_encoded(out):
     return blocks
 
 
-def cantools_run(py, decode=(), encode=()):
+def cantools_run(py, decode=(), encode=(), encode_picked=()):
     r = subprocess.run([str(py), "-c", DECODER, str(DBC)], input=json.dumps({"decode": list(decode),
-                       "encode": list(encode)}), capture_output=True, text=True, timeout=120)
+                       "encode": list(encode), "encode_picked": list(encode_picked)}), capture_output=True,
+                       text=True, timeout=120)
     assert r.returncode == 0, r.stderr
     return json.loads(r.stdout)
 
@@ -255,3 +260,43 @@ def test_dbc_frame_lengths_are_can_lengths_and_ids_are_11_bit(cantools_py):
     for fid, ln, fd, ext in msgs:
         assert fid < 0x800 and not ext
         assert ln <= 8 if not fd else ln in (12, 16, 20, 24, 32, 48, 64) or ln <= 8
+
+
+def test_c_codec_frames_are_the_cantools_encoding_byte_for_byte(harness, cantools_py):
+    """The same values encoded by cantools give the same bytes (random values:
+    no rounding ties, where Python's round goes to even and C's away from 0)."""
+    rng = random.Random(9)
+    lines, plan = [], []
+    for robot, code, n, variant in cases():
+        for _ in range(10):
+            seq = rng.randrange(0, 10**6)
+            values = {"COUNTER": seq % 16}
+            q = [rng.uniform(-83.8, 83.8) for _ in range(n)]
+            qd = [rng.uniform(-52.4, 52.4) for _ in range(n)]
+            for j in range(n):
+                values[f"Q_{j + 1}"], values[f"QD_{j + 1}"] = q[j], qd[j]
+            lines.append(f"state {code} {variant} {n} {seq} " + " ".join(f"{a!r} {b!r}" for a, b in zip(q, qd)))
+            plan.append(("state", values))
+            nv = 2 if robot == "XJOINT" else n
+            key = "TENSION" if robot == "XJOINT" else "TAU"
+            vals = [rng.uniform(0, 655.3) if robot == "XJOINT" else rng.uniform(-327.6, 327.6) for _ in range(nv)]
+            counter, mode = rng.randrange(16), rng.randrange(2)
+            lines.append(f"cmd {code} {variant} {n} {counter} {seq} {mode} {nv} " + " ".join(repr(v) for v in vals))
+            plan.append(("cmd", {"COUNTER": counter, "STATE_ECHO": seq % 16, "MODE": mode,
+                                 **{f"{key}_{i + 1}": v for i, v in enumerate(vals)}}))
+    blocks = parse_encoded(run_harness(harness, lines))
+    assert len(blocks) == len(plan)
+    picked, ours = [], []
+    for (rc, frames), (kind, values) in zip(blocks, plan):
+        assert rc == 0
+        for fid, ln, _, hexdata in frames:
+            v = dict(values)
+            if kind == "state" and len(frames) > 1:   # classic: one joint per frame, its ID names it
+                j = (fid & 0xFF) - 0x20 + 1
+                v["Q"], v["QD"] = values[f"Q_{j}"], values[f"QD_{j}"]
+            picked.append((fid, v))
+            ours.append(hexdata)
+    theirs = cantools_run(cantools_py, encode_picked=picked)["picked"]
+    assert len(theirs) == len(ours) == 500   # 10 ticks of the 14 layouts: 500 frames
+    for (fid, _), a, b in zip(picked, ours, theirs):
+        assert a == b, (hex(fid), a, b)
