@@ -1,9 +1,13 @@
 # Firmware: core (freestanding, allocation-free) and the POSIX app around it.
 FW_CORE_SRCS := $(wildcard firmware/core/*.c)
 FW_APP_SRCS  := $(wildcard firmware/app/*.c)
+# Platform-neutral code shared by rcs-fw and the microcontroller image: the
+# parameter-file parser, the robot loader, the configuration from options.
+FW_COMMON_SRCS := $(wildcard firmware/common/*.c)
+FW_COMMON_OBJS := $(patsubst %.c,$(OBJ)/%.o,$(FW_COMMON_SRCS))
 FW_CORE_OBJS := $(patsubst %.c,$(OBJ)/%.o,$(FW_CORE_SRCS))
 FW_APP_OBJS  := $(patsubst %.c,$(OBJ)/%.o,$(FW_APP_SRCS))
-FW_INC       := -Ifirmware/core -Ifirmware/app
+FW_INC       := -Ifirmware/core -Ifirmware/common -Ifirmware/app
 LIB_FW_CORE  := $(LIB)/librcs_fw_core.a
 
 # The same core sources for a Cortex-M4F: freestanding, no builtins, so any
@@ -14,6 +18,10 @@ ARM_CFLAGS := -std=c11 -O2 -mcpu=cortex-m4 -mthumb -mfloat-abi=hard -mfpu=fpv4-s
 FW_ARM_OBJS := $(patsubst %.c,$(OBJ)/arm/%.o,$(FW_CORE_SRCS))
 
 $(OBJ)/firmware/core/%.o: firmware/core/%.c
+	@mkdir -p $(dir $@)
+	$(CC) $(CFLAGS) -fPIC $(FW_INC) -c $< -o $@
+
+$(OBJ)/firmware/common/%.o: firmware/common/%.c
 	@mkdir -p $(dir $@)
 	$(CC) $(CFLAGS) -fPIC $(FW_INC) -c $< -o $@
 
@@ -30,9 +38,9 @@ $(LIB_FW_CORE): $(FW_CORE_OBJS)
 	ar rcs $@ $^
 
 # -rdynamic exports rcs_fw_steady/rcs_fw_tick for the LD_PRELOAD heap probe.
-$(BIN)/rcs-fw: $(FW_APP_OBJS) $(LIB_FW_CORE) $(LIB_LCMTYPES)
+$(BIN)/rcs-fw: $(FW_APP_OBJS) $(FW_COMMON_OBJS) $(LIB_FW_CORE) $(LIB_LCMTYPES)
 	@mkdir -p $(dir $@)
-	$(CC) -rdynamic $(FW_APP_OBJS) $(LIB_FW_CORE) $(LIB_LCMTYPES) $(LCM_LIBS) -lm $(LDFLAGS) -o $@
+	$(CC) -rdynamic $(FW_APP_OBJS) $(FW_COMMON_OBJS) $(LIB_FW_CORE) $(LIB_LCMTYPES) $(LCM_LIBS) -lm $(LDFLAGS) -o $@
 
 .PHONY: firmware-arm
 firmware-arm: $(FW_ARM_OBJS)

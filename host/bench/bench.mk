@@ -26,7 +26,7 @@ BENCH_CXXFLAGS := -std=c++17 $(BENCH_OPT) -Wall -Wextra -Wno-maybe-uninitialized
 BENCH_CFLAGS   := -std=c11 $(BENCH_OPT) -Wall -Wextra -Wno-maybe-uninitialized -MMD -MP -D_POSIX_C_SOURCE=200809L $(EXTRA_CFLAGS)
 
 BENCH_HOST_OBJS := $(patsubst host/src/%.cpp,$(OBJ)/bench/host/src/%.o,$(wildcard host/src/*.cpp))
-BENCH_FW_OBJS   := $(patsubst %.c,$(OBJ)/bench/%.o,$(wildcard firmware/core/*.c) firmware/app/param_file.c firmware/app/robot_load.c)
+BENCH_FW_OBJS   := $(patsubst %.c,$(OBJ)/bench/%.o,$(wildcard firmware/core/*.c) $(FW_COMMON_SRCS) firmware/app/param_load.c)
 
 $(OBJ)/bench/host/%.o: host/%.cpp
 	@mkdir -p $(dir $@)

@@ -1,5 +1,5 @@
 /* fuzz_param_file: the firmware's parameter-file reader (fw_pf_parse,
- * fw_pf_load, the typed getters; firmware/app/param_file.c) and its robot-file
+ * fw_pf_load, the typed getters; firmware/common/param_file.c) and its robot-file
  * loader (fw_robot_from_pf, fw_robot_load, fw_robot_pose; robot_load.c) on
  * arbitrary file content, then the core model built from an accepted file.
  *

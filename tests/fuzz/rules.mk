@@ -26,7 +26,7 @@ FUZZ_TARGETS := fuzz_lcm_state fuzz_can_rx fuzz_param_file fuzz_robot_file $(if 
 FUZZ_BINS    := $(addprefix $(FUZZ_DIR)/,$(FUZZ_TARGETS))
 
 FUZZ_FW_CORE := $(patsubst %.c,$(FUZZ_OBJ)/%.c.o,$(FW_CORE_SRCS))
-FUZZ_FW_INIT := $(FUZZ_OBJ)/firmware/app/param_file.c.o $(FUZZ_OBJ)/firmware/app/robot_load.c.o
+FUZZ_FW_INIT := $(patsubst %.c,$(FUZZ_OBJ)/%.c.o,$(FW_COMMON_SRCS)) $(FUZZ_OBJ)/firmware/app/param_load.c.o
 FUZZ_HOST    := $(patsubst %.cpp,$(FUZZ_OBJ)/%.cpp.o,$(wildcard host/src/*.cpp))
 
 $(FUZZ_OBJ)/%.c.o: %.c | $(LCM_GEN_STAMP)

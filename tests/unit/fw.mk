@@ -1,6 +1,6 @@
 # Firmware core and init-time loaders under gtest; the heap probe for the
 # zero-allocation test of the running app.
-FW_INIT_OBJS := $(OBJ)/firmware/app/param_file.o $(OBJ)/firmware/app/robot_load.o
+FW_INIT_OBJS := $(FW_COMMON_OBJS) $(OBJ)/firmware/app/param_load.o
 
 $(OBJ)/tests/unit/%.o: tests/unit/%.cpp | $(LCM_GEN_STAMP)
 	@mkdir -p $(dir $@)

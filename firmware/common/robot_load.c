@@ -230,9 +230,9 @@ int fw_robot_from_pf(fw_pf *pf, fw_model *m, char *err, size_t errlen)
     return fw_pf_check_all_used(pf, err, errlen);
 }
 
-int fw_robot_load(const char *path, fw_model *m, char *err, size_t errlen)
+int fw_robot_parse(const char *name, const char *text, size_t len, fw_model *m, char *err, size_t errlen)
 {
-    if (fw_pf_load(&g_robot_pf, path, err, errlen)) return -1;
+    if (fw_pf_parse(&g_robot_pf, name, text, len, err, errlen)) return -1;
     return fw_robot_from_pf(&g_robot_pf, m, err, errlen);
 }
 

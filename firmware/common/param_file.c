@@ -1,14 +1,11 @@
+/* The parser itself: platform-neutral (numbers by fw_number.h, no file I/O;
+ * firmware/app/param_load.c reads files for the POSIX programs). */
 #include "param_file.h"
 
-#include <errno.h>
-#include <fcntl.h>
-#include <math.h>
 #include <stdio.h>
-#include <stdlib.h>
 #include <string.h>
-#include <unistd.h>
 
-static char g_text[FW_PF_MAX_TEXT + 1];
+#include "fw_number.h"
 
 static int fail(char *err, size_t errlen, const char *path, int line, const char *why, const char *what)
 {
@@ -29,7 +26,7 @@ static int is_word_char(char c)
            c == '_' || c == '-' || c == '.' || c == '/';
 }
 
-/* One number token: strtod must consume all of it and give a finite value. */
+/* One number token: the parser must consume all of it and give a finite value. */
 static int parse_number(const char **pp, const char *end, double *out)
 {
     char tok[64];
@@ -40,10 +37,9 @@ static int parse_number(const char **pp, const char *end, double *out)
         tok[k++] = *p++;
     tok[k] = '\0';
     if (k == 0) return -1;
-    char *stop = NULL;
-    errno = 0;
-    double v = strtod(tok, &stop);
-    if (*stop != '\0' || errno == ERANGE || !isfinite(v)) return -1;
+    const char *stop = NULL;
+    double v = 0.0;
+    if (fw_parse_double(tok, &stop, &v) || *stop != '\0') return -1;
     *out = v;
     *pp = p;
     return 0;
@@ -120,23 +116,6 @@ int fw_pf_parse(fw_pf *pf, const char *path, const char *text, size_t len, char 
         ++line;
     }
     return 0;
-}
-
-int fw_pf_load(fw_pf *pf, const char *path, char *err, size_t errlen)
-{
-    snprintf(pf->path, sizeof pf->path, "%s", path);
-    int fd = open(path, O_RDONLY);
-    if (fd < 0) return fail(err, errlen, path, 0, "cannot open", strerror(errno));
-    size_t len = 0;
-    for (;;) {
-        ssize_t r = read(fd, g_text + len, FW_PF_MAX_TEXT + 1 - len);
-        if (r < 0) { close(fd); return fail(err, errlen, path, 0, "cannot read", strerror(errno)); }
-        if (r == 0) break;
-        len += (size_t)r;
-        if (len > FW_PF_MAX_TEXT) { close(fd); return fail(err, errlen, path, 0, "file too large", NULL); }
-    }
-    close(fd);
-    return fw_pf_parse(pf, path, g_text, len, err, errlen);
 }
 
 const fw_pf_entry *fw_pf_find(fw_pf *pf, const char *key)

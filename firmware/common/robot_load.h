@@ -9,6 +9,9 @@
 #include "param_file.h"
 
 int fw_robot_from_pf(fw_pf *pf, fw_model *m, char *err, size_t errlen);
+/* The robot file's text (name: for messages) into *m; kept for fw_robot_pose. */
+int fw_robot_parse(const char *name, const char *text, size_t len, fw_model *m, char *err, size_t errlen);
+/* Reads the file (POSIX: firmware/app/param_load.c) and parses it. */
 int fw_robot_load(const char *path, fw_model *m, char *err, size_t errlen);
 /* A named pose (`pose_NAME` in the robot file last loaded): 0, or -1 if absent. */
 int fw_robot_pose(const char *name, int n, double *q);
