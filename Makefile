@@ -33,7 +33,7 @@ GEN := $(BUILD)/gen
 DEB_PKGS := build-essential pkg-config liblcm-dev liblcm-bin libglib2.0-dev libeigen3-dev \
             libgtest-dev libbenchmark-dev libceres-dev gcc-arm-none-eabi libnewlib-arm-none-eabi \
             python3 python3-numpy python3-matplotlib python3-pytest python3-venv can-utils \
-            qemu-system-x86 busybox-static xz-utils iproute2 clang-14 libclang-rt-14-dev
+            qemu-system-x86 qemu-system-arm busybox-static xz-utils iproute2 clang-14 libclang-rt-14-dev
 
 ALL_TARGETS :=
 TEST_BINS   :=
@@ -41,6 +41,8 @@ TEST_BINS   :=
 include lcmtypes/rules.mk
 include firmware/rules.mk
 include firmware/can/rules.mk
+include firmware/mcu/rules.mk
+include host/mcu_bridge/rules.mk
 include host/rules.mk
 include identification/rules.mk
 include tests/rules.mk

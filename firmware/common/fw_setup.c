@@ -212,7 +212,6 @@ int fw_setup_option(fw_setup *s, const char *key, const char *val, char *err, si
 #undef BAD
 }
 
-
 void fw_setup_defaults(fw_setup *s)
 {
     fw_options *o = &s->opt;
@@ -256,7 +255,6 @@ void fw_setup_defaults(fw_setup *s)
     o->rt_priority = 80;
     o->cpu = -1;
 }
-
 
 /* A per-joint list given once applies to every joint. */
 static int per_joint(const char *name, const double *v, int count, int n, double *out, char *err, size_t errlen)
@@ -309,7 +307,6 @@ static int endpoint(fw_setup *s, const char *name, const double *v, int count, i
     return 0;
 }
 
-
 /* Configuration published on CTRL_CONFIG so a log says what produced it. */
 void fw_setup_param(fw_setup *s, const char *name, int joint, double v)
 {
@@ -319,7 +316,6 @@ void fw_setup_param(fw_setup *s, const char *name, int joint, double v)
     s->pnames[s->pcount] = s->pname_store[s->pcount];
     s->pvalues[s->pcount++] = v;
 }
-
 
 /* --trajectory fourier: an arm tracks the series from q(0); the tendon robot
  * plays it as tensions in open loop (its output setpoint held at 0). */
@@ -351,7 +347,6 @@ static int load_excitation(fw_setup *s, char *err, size_t errlen)
     s->exc_is_tension = is_tension;
     return 0;
 }
-
 
 /* Excitation figures for CTRL_CONFIG (after the controller's own). */
 static void excitation_params(fw_setup *s, const fw_traj *tr)

@@ -109,10 +109,13 @@ def wait_announced(url_or_listener, fw, timeout_s=30.0):
 
 
 def run(log_path, fw_args, sim_args, build="build", duration_s=4.0, clock="lockstep",
-        robot="host/robots/arm2.robot", fw_env=None, timeout_s=120, url=None, rt_priority=None):
+        robot="host/robots/arm2.robot", fw_env=None, timeout_s=120, url=None, rt_priority=None, fw_cmd_prefix=None):
     """Returns a dict with the exit codes and stderr of both programs and the log path.
     rt_priority: run the logger, firmware and simulator under SCHED_FIFO at this
-    priority (realtime runs on a shared machine; None: normal scheduling)."""
+    priority (realtime runs on a shared machine; None: normal scheduling).
+    fw_cmd_prefix: the controller's program and its own arguments instead of
+    rcs-fw (rcs-mcu --image ELF: the firmware image on an emulated MCU); it
+    takes rcs-fw's options."""
     build = Path(build) if Path(build).is_absolute() else ROOT / build
     log_path = Path(log_path)
     log_path.parent.mkdir(parents=True, exist_ok=True)
@@ -132,7 +135,7 @@ def run(log_path, fw_args, sim_args, build="build", duration_s=4.0, clock="locks
     try:
         if not _wait_logger(url, log_path, 10.0):
             raise RunError(f"{logger_cmd[0]} did not start (nothing logged after 10 s)")
-        fw_cmd = [str(build / "bin/rcs-fw"), "--robot", robot, "--clock", clock,
+        fw_cmd = list(fw_cmd_prefix or [str(build / "bin/rcs-fw")]) + ["--robot", robot, "--clock", clock,
                   "--duration", str(duration_s), "--lcm-url", url] + list(fw_args)
         sim_cmd = [str(build / "bin/rcs-sim"), "--robot", robot, "--clock", clock,
                    "--duration", str(duration_s), "--lcm-url", url] + list(sim_args)
@@ -167,19 +170,19 @@ def run(log_path, fw_args, sim_args, build="build", duration_s=4.0, clock="locks
 
 
 def run_arm2_paper(log_path, controller, gain, build="build", clock="lockstep", duration_s=4.0,
-                   fw_extra=(), sim_extra=(), fw_env=None, timeout_s=120):
+                   fw_extra=(), sim_extra=(), fw_env=None, timeout_s=120, fw_cmd_prefix=None):
     """The Section 4 scenario with one controller (smc_sgn, smc_sat, smc_pi_sat) and gain."""
     fw_args = ARM2_PAPER_FW + ["--controller", controller, "--gain", gain] + list(fw_extra)
     return run(log_path, fw_args, ARM2_PAPER_SIM + list(sim_extra), build=build,
-               duration_s=duration_s, clock=clock, fw_env=fw_env, timeout_s=timeout_s)
+               duration_s=duration_s, clock=clock, fw_env=fw_env, timeout_s=timeout_s, fw_cmd_prefix=fw_cmd_prefix)
 
 
 def run_puma(log_path, controller, build="build", clock="lockstep", duration_s=3.0, fw_extra=(), sim_extra=(),
-             fw_env=None, timeout_s=120):
+             fw_env=None, timeout_s=120, fw_cmd_prefix=None):
     """The Puma 560 tracking scenario with smc_pi_sat or ctc."""
     fw_args = PUMA_FW + ["--controller", controller] + PUMA_CONTROLLERS[controller] + list(fw_extra)
     return run(log_path, fw_args, PUMA_SIM + list(sim_extra), build=build, duration_s=duration_s, clock=clock,
-               robot="host/robots/puma560.robot", fw_env=fw_env, timeout_s=timeout_s)
+               robot="host/robots/puma560.robot", fw_env=fw_env, timeout_s=timeout_s, fw_cmd_prefix=fw_cmd_prefix)
 
 
 # The tendon robot (issue 4): computed torque control of one output of the
@@ -189,11 +192,11 @@ TENDON_FW = ["--controller", "tendon_ctc", "--from-q", "0", "--to-q", "0.3490658
 
 
 def run_tendon(log_path, output, build="build", clock="lockstep", duration_s=2.0, fw_extra=(), sim_extra=(),
-               fw_env=None, timeout_s=120):
+               fw_env=None, timeout_s=120, fw_cmd_prefix=None):
     """Computed torque control of alpha1, alpha2 or gamma of the X-joint robot."""
     return run(log_path, TENDON_FW + ["--output", output] + list(fw_extra), list(sim_extra), build=build,
                duration_s=duration_s, clock=clock, robot="host/robots/xjoint2.robot", fw_env=fw_env,
-               timeout_s=timeout_s)
+               timeout_s=timeout_s, fw_cmd_prefix=fw_cmd_prefix)
 
 
 def run_tendon_open_loop(log_path, pulley_radius_m=None, build="build", duration_s=3.0, tensions="20,10"):

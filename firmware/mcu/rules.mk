@@ -1,0 +1,48 @@
+# The firmware as a bare-metal image for QEMU's MPS2 boards (make mcu):
+#   m7: -M mps2-an500, Cortex-M7 with a double-precision FPU (the target)
+#   m4: -M mps2-an386, Cortex-M4F, single-precision FPU (doubles in software)
+# The same core and platform-neutral sources as rcs-fw, no heap (the trap
+# archive stands in for malloc and must stay unlinked), -fstack-usage and
+# -fcallgraph-info=su for the static stack bound. FMA contraction is off so
+# the arithmetic is the x86 build's, operation for operation.
+MCU_DIR        := $(BUILD)/mcu
+MCU_SRCS       := $(FW_CORE_SRCS) $(FW_COMMON_SRCS) firmware/mcu/main.c firmware/mcu/startup.c \
+                  firmware/mcu/semihost.c firmware/mcu/fmt.c
+MCU_COMMON     := -std=c11 -O2 -MMD -MP -mthumb -ffunction-sections -fdata-sections -ffp-contract=off -fno-common \
+                  -Wall -Wextra -Werror -Wno-format-truncation -DFW_NO_STRTOD -fstack-usage -fcallgraph-info=su \
+                  -Ifirmware/core -Ifirmware/common -Ifirmware/mcu
+MCU_CPU_m7     := -mcpu=cortex-m7 -mfpu=fpv5-d16 -mfloat-abi=hard
+MCU_CPU_m4     := -mcpu=cortex-m4 -mfpu=fpv4-sp-d16 -mfloat-abi=hard
+MCU_LDFLAGS    := -nostartfiles -T firmware/mcu/mcu.ld -Wl,--gc-sections -Wl,--no-warn-rwx-segments
+MCU_LIBS       := -lm -lc -lgcc
+MCU_IMAGES     := $(MCU_DIR)/m7/rcs-fw-mcu.elf $(MCU_DIR)/m4/rcs-fw-mcu.elf $(MCU_DIR)/m7/heap-probe.elf
+
+define mcu_variant
+$(MCU_DIR)/$(1)/obj/%.o: %.c
+	@mkdir -p $$(dir $$@)
+	$(ARM_CC) $(MCU_COMMON) $(MCU_CPU_$(1)) -c $$< -o $$@
+
+$(MCU_DIR)/$(1)/obj/heap_probe_main.o: firmware/mcu/main.c
+	@mkdir -p $$(dir $$@)
+	$(ARM_CC) $(MCU_COMMON) $(MCU_CPU_$(1)) -DFW_MCU_HEAP_PROBE -c $$< -o $$@
+
+$(MCU_DIR)/$(1)/libheap_trap.a: $(MCU_DIR)/$(1)/obj/firmware/mcu/heap_trap.o
+	rm -f $$@ && $(ARM_AR) rcs $$@ $$^
+
+$(MCU_DIR)/$(1)/rcs-fw-mcu.elf: $(patsubst %.c,$(MCU_DIR)/$(1)/obj/%.o,$(MCU_SRCS)) $(MCU_DIR)/$(1)/libheap_trap.a firmware/mcu/mcu.ld
+	$(ARM_CC) $(MCU_CPU_$(1)) -mthumb $(MCU_LDFLAGS) -Wl,-Map=$$@.map \
+	  $(patsubst %.c,$(MCU_DIR)/$(1)/obj/%.o,$(MCU_SRCS)) $(MCU_DIR)/$(1)/libheap_trap.a $(MCU_LIBS) -o $$@
+
+$(MCU_DIR)/$(1)/heap-probe.elf: $(patsubst %.c,$(MCU_DIR)/$(1)/obj/%.o,$(filter-out firmware/mcu/main.c,$(MCU_SRCS))) \
+                                $(MCU_DIR)/$(1)/obj/heap_probe_main.o $(MCU_DIR)/$(1)/libheap_trap.a firmware/mcu/mcu.ld
+	$(ARM_CC) $(MCU_CPU_$(1)) -mthumb $(MCU_LDFLAGS) \
+	  $(patsubst %.c,$(MCU_DIR)/$(1)/obj/%.o,$(filter-out firmware/mcu/main.c,$(MCU_SRCS))) \
+	  $(MCU_DIR)/$(1)/obj/heap_probe_main.o $(MCU_DIR)/$(1)/libheap_trap.a $(MCU_LIBS) -o $$@
+endef
+
+ARM_AR ?= arm-none-eabi-ar
+$(eval $(call mcu_variant,m7))
+$(eval $(call mcu_variant,m4))
+
+.PHONY: mcu
+mcu: $(MCU_IMAGES)
