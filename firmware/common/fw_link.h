@@ -3,7 +3,9 @@
  * endian length and the payload. The CAN frames are the DBC's (fw_can.h);
  * the rest is the boot configuration and the telemetry of each tick.
  *   host -> MCU: BOOT (options as `key = value` lines, a NUL, the robot file),
- *                FRAME (a received CAN frame), TICK (the 1 kHz timer fired:
+ *                FRAME (a received CAN frame) or STATE (fw_link_state: the
+ *                state in full precision, to compare with rcs-fw over LCM
+ *                without the CAN resolution), TICK (the 1 kHz timer fired:
  *                fw_link_tick_in), QUIT
  *   MCU -> host: PARAM (one CTRL_CONFIG figure: 8-byte double, name), READY
  *                or ERROR (text) after BOOT, FRAME (command frames), TICK
@@ -17,13 +19,18 @@
 #include "fw_types.h"
 
 enum {
-    FW_LINK_BOOT = 'B', FW_LINK_FRAME = 'F', FW_LINK_TICK = 'T', FW_LINK_QUIT = 'Q',
+    FW_LINK_BOOT = 'B', FW_LINK_FRAME = 'F', FW_LINK_STATE = 'S', FW_LINK_TICK = 'T', FW_LINK_QUIT = 'Q',
     FW_LINK_PARAM = 'P', FW_LINK_READY = 'R', FW_LINK_ERROR = 'E', FW_LINK_DONE = 'D'
 };
 #define FW_LINK_HEADER 3
 #define FW_LINK_MAX_PAYLOAD 65535
 
 /* FRAME payload: id (2 bytes LE), fd (1), len (1), data[len]. */
+
+typedef struct {
+    int64_t seq, n;
+    double t_s, q_rad[FW_MAX_JOINTS], qd_rad_s[FW_MAX_JOINTS];
+} fw_link_state;
 
 typedef struct {
     int64_t resets;              /* CTRL_RESET messages since the last tick */
@@ -36,6 +43,8 @@ typedef struct {
     int64_t have_command, states_received, frames_refused, sets_dropped;
     int64_t tick_systicks;       /* SysTick counts of fw_ctrl_tick */
     int64_t codec_systicks;      /* SysTick counts of this tick's CAN decode + encode */
+    int64_t cmd_state_seq, cmd_mode, cmd_n, cmd_num_tendons;
+    double cmd_t_s;
     double link_quality;
     double out[FW_MAX_JOINTS];   /* the command before the CAN encoding: torques or tensions */
 } fw_link_tick_out;

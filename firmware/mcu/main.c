@@ -78,7 +78,7 @@ static int publish_params(void)
     return 0;
 }
 
-static int boot(void)
+static __attribute__((noinline)) int boot(void)
 {
     char err[256];
     int type;
@@ -159,6 +159,11 @@ static int tick(const fw_link_tick_in *in, const fw_state *fresh, uint32_t codec
     o->sets_dropped = g_rx.dropped;
     o->tick_systicks = fw_mcu_systick_elapsed(t0, t1);
     o->codec_systicks = codec_in + fw_mcu_systick_elapsed(t1, t2);
+    o->cmd_state_seq = cmd.state_seq;
+    o->cmd_mode = cmd.mode;
+    o->cmd_n = cmd.n;
+    o->cmd_num_tendons = cmd.num_tendons;
+    o->cmd_t_s = cmd.t_s;
     o->link_quality = fw_ctrl_link_quality(d);
     for (int i = 0; i < FW_MAX_JOINTS; ++i) o->out[i] = cmd.num_tendons ? (i < FW_MAX_TENDONS ? cmd.tension_n[i] : 0.0)
                                                                         : cmd.tau_nm[i];
@@ -166,7 +171,7 @@ static int tick(const fw_link_tick_in *in, const fw_state *fresh, uint32_t codec
     return send_msg(FW_LINK_TICK, o, sizeof *o);
 }
 
-static int run(int64_t boot_stack)
+static __attribute__((noinline)) int run(int64_t boot_stack)
 {
     static fw_state state;
     static fw_link_tick_out out;
@@ -186,6 +191,16 @@ static int run(int64_t boot_stack)
             const int r = fw_can_rx_state(&g_rx, &f, &state);
             codec += fw_mcu_systick_elapsed(t0, fw_mcu_systick());
             if (r > 0 && (r & FW_CAN_READY)) fresh = 1;
+        } else if (type == FW_LINK_STATE && len == sizeof(fw_link_state)) {
+            fw_link_state ls;
+            memcpy(&ls, g_msg, sizeof ls);
+            memset(&state, 0, sizeof state);
+            state.seq = ls.seq;
+            state.t_s = ls.t_s;
+            state.n = (int)ls.n;
+            memcpy(state.q_rad, ls.q_rad, sizeof state.q_rad);
+            memcpy(state.qd_rad_s, ls.qd_rad_s, sizeof state.qd_rad_s);
+            fresh = 1;
         } else if (type == FW_LINK_TICK && len == sizeof(fw_link_tick_in)) {
             fw_link_tick_in in;
             memcpy(&in, g_msg, sizeof in);

@@ -22,7 +22,7 @@ $(MCU_DIR)/$(1)/obj/%.o: %.c
 	@mkdir -p $$(dir $$@)
 	$(ARM_CC) $(MCU_COMMON) $(MCU_CPU_$(1)) -c $$< -o $$@
 
-$(MCU_DIR)/$(1)/obj/heap_probe_main.o: firmware/mcu/main.c
+$(MCU_DIR)/$(1)/probe/heap_probe_main.o: firmware/mcu/main.c
 	@mkdir -p $$(dir $$@)
 	$(ARM_CC) $(MCU_COMMON) $(MCU_CPU_$(1)) -DFW_MCU_HEAP_PROBE -c $$< -o $$@
 
@@ -34,10 +34,10 @@ $(MCU_DIR)/$(1)/rcs-fw-mcu.elf: $(patsubst %.c,$(MCU_DIR)/$(1)/obj/%.o,$(MCU_SRC
 	  $(patsubst %.c,$(MCU_DIR)/$(1)/obj/%.o,$(MCU_SRCS)) $(MCU_DIR)/$(1)/libheap_trap.a $(MCU_LIBS) -o $$@
 
 $(MCU_DIR)/$(1)/heap-probe.elf: $(patsubst %.c,$(MCU_DIR)/$(1)/obj/%.o,$(filter-out firmware/mcu/main.c,$(MCU_SRCS))) \
-                                $(MCU_DIR)/$(1)/obj/heap_probe_main.o $(MCU_DIR)/$(1)/libheap_trap.a firmware/mcu/mcu.ld
+                                $(MCU_DIR)/$(1)/probe/heap_probe_main.o $(MCU_DIR)/$(1)/libheap_trap.a firmware/mcu/mcu.ld
 	$(ARM_CC) $(MCU_CPU_$(1)) -mthumb $(MCU_LDFLAGS) \
 	  $(patsubst %.c,$(MCU_DIR)/$(1)/obj/%.o,$(filter-out firmware/mcu/main.c,$(MCU_SRCS))) \
-	  $(MCU_DIR)/$(1)/obj/heap_probe_main.o $(MCU_DIR)/$(1)/libheap_trap.a $(MCU_LIBS) -o $$@
+	  $(MCU_DIR)/$(1)/probe/heap_probe_main.o $(MCU_DIR)/$(1)/libheap_trap.a $(MCU_LIBS) -o $$@
 endef
 
 ARM_AR ?= arm-none-eabi-ar

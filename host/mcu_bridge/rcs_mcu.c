@@ -39,7 +39,7 @@
 #define MAX_GAP_TICKS 100000
 
 typedef struct {
-    char image[512], qemu[256], machine[32], report[512], robot_path[512];
+    char image[512], qemu[256], machine[32], report[512], link[16];
     char opts[16384];            /* the options for the image: `key = value` lines */
     size_t opts_len;
 } bridge_opts;
@@ -63,7 +63,7 @@ static double g_mcu_pvalues[FW_SETUP_MAX_PARAMS];
 static fw_link_tick_out g_last;
 static fw_ctrl_data g_mirror;
 static int64_t g_compared, g_equal, g_cmd_ticks;
-static double g_max_rel_diff;
+static double g_max_rel_diff, g_max_abs_diff;
 static int32_t g_tick_counts[MAX_TICKS_KEPT], g_codec_counts[MAX_TICKS_KEPT];
 static int64_t g_kept;
 
@@ -78,6 +78,9 @@ static void usage(FILE *f)
         "  --image ELF             the image (build/mcu/m7/rcs-fw-mcu.elf)\n"
         "  --machine M             QEMU machine (default mps2-an500, the Cortex-M7; mps2-an386: M4F)\n"
         "  --qemu PATH             qemu-system-arm (default: on PATH)\n"
+        "  --link can|double       states and commands as the DBC's CAN FD frames (default; their\n"
+        "                          resolution: 1e-5 rad, 0.01 N m) or as doubles (the figures of\n"
+        "                          rcs-fw over LCM; the image still encodes its frames, for the budget)\n"
         "  --mcu-report FILE       JSON: SysTick counts per tick and the instructions per count (a\n"
         "                          calibration loop; -icount shift=0: 40 on the 25 MHz core clock),\n"
         "                          stack high-water, the image's commands against the native core's\n"
@@ -135,6 +138,7 @@ static int parse_args(int argc, char **argv, char *err, size_t errlen)
     g_s.load_excitation = fw_excitation_load;
     snprintf(g_b.qemu, sizeof g_b.qemu, "qemu-system-arm");
     snprintf(g_b.machine, sizeof g_b.machine, "mps2-an500");
+    snprintf(g_b.link, sizeof g_b.link, "can");
     for (int i = 1; i < argc; ++i) {
         if (strncmp(argv[i], "--", 2) != 0) { snprintf(err, errlen, "unexpected argument '%s' (see --help)", argv[i]); return -1; }
         const char *key = argv[i] + 2;
@@ -148,6 +152,11 @@ static int parse_args(int argc, char **argv, char *err, size_t errlen)
         char *dst = !strcmp(key, "image") ? g_b.image : !strcmp(key, "qemu") ? g_b.qemu
                   : !strcmp(key, "machine") ? g_b.machine : !strcmp(key, "mcu-report") ? g_b.report : NULL;
         if (dst) { snprintf(dst, 256, "%s", val); continue; }
+        if (!strcmp(key, "link")) {
+            if (strcmp(val, "can") && strcmp(val, "double")) { snprintf(err, errlen, "bad value '%s' for --link: expected can or double", val); return -1; }
+            snprintf(g_b.link, sizeof g_b.link, "%s", val);
+            continue;
+        }
         if (fw_setup_option(&g_s, key, val, err, errlen)) return -1;
         if (!strcmp(key, "clock") && strcmp(val, "lockstep")) { snprintf(err, errlen, "--clock: the image runs lockstep only"); return -1; }
         if (!strcmp(key, "transport") || !strcmp(key, "iface") || !strcmp(key, "can") || !strcmp(key, "timing-out") ||
@@ -313,13 +322,44 @@ static int boot(char *err, size_t errlen)
 static int params_differ(void)
 {
     int d = g_mcu_pcount != g_s.pcount;
-    for (int i = 0; !d && i < g_s.pcount; ++i)
+    for (int i = 0; g_mcu_pcount == g_s.pcount && i < g_s.pcount; ++i)
         if (strcmp(g_mcu_pnames[i], g_s.pnames[i]) || memcmp(&g_mcu_pvalues[i], &g_s.pvalues[i], 8)) {
             if (!g_s.opt.quiet)
                 fprintf(stderr, "rcs-mcu: CTRL_CONFIG %s: image %.17g, native %.17g\n", g_s.pnames[i], g_mcu_pvalues[i], g_s.pvalues[i]);
             d++;
         }
     return d;
+}
+
+static const double *mcu_param(const char *name)
+{
+    for (int i = 0; i < g_mcu_pcount; ++i)
+        if (!strcmp(g_mcu_pnames[i], name)) return &g_mcu_pvalues[i];
+    return NULL;
+}
+
+/* The native copy takes the image's trajectory end points and gains where its
+ * libm gave other last bits (the arm's inverse kinematics, the bound of eq.
+ * (13)): the comparison is then of the tick's arithmetic on the same
+ * configuration; the configuration's own differences are reported above. */
+static int adopt_image_config(void)
+{
+    fw_ctrl_config *c = &g_s.cfg;
+    char name[40];
+    for (int i = 0; i < c->traj.n; ++i) {
+        const double *v;
+        snprintf(name, sizeof name, c->kind == FW_CTRL_TENDON ? "traj_q0_rad" : "traj_q0_rad_%d", i + 1);
+        if ((v = mcu_param(name)) && c->traj.shape != FW_TRAJ_FOURIER) c->traj.q0_rad[i] = *v;
+        snprintf(name, sizeof name, c->kind == FW_CTRL_TENDON ? "traj_qf_rad" : "traj_qf_rad_%d", i + 1);
+        if ((v = mcu_param(name)) && c->traj.shape != FW_TRAJ_FOURIER) c->traj.qf_rad[i] = *v;
+    }
+    if (c->kind == FW_CTRL_SMC)
+        for (int i = 0; i < g_s.model.n; ++i) {
+            const double *v;
+            snprintf(name, sizeof name, "K_%d", i + 1);
+            if ((v = mcu_param(name))) c->smc.K[i] = *v;
+        }
+    return fw_ctrl_init(c, &g_s.data);
 }
 
 /* ------------------------------------------------------------ telemetry */
@@ -362,12 +402,16 @@ static void compare(const fw_command *native, int have)
     const int n = native->num_tendons ? native->num_tendons : native->n;
     const double *v = native->num_tendons ? native->tension_n : native->tau_nm;
     int equal = 1;
+    double scale = 0.0, diff = 0.0;
     for (int i = 0; i < n; ++i) {
         if (memcmp(&v[i], &g_last.out[i], 8)) equal = 0;
-        const double scale = fmax(fabs(v[i]), 1e-300);
-        const double rel = fabs(v[i] - g_last.out[i]) / scale;
-        if (rel > g_max_rel_diff) g_max_rel_diff = rel;
+        scale = fmax(scale, fabs(v[i]));
+        diff = fmax(diff, fabs(v[i] - g_last.out[i]));
     }
+    /* relative to the command's largest component (a component near zero
+     * would turn one ulp of its neighbours' size into a large ratio) */
+    if (diff > 0.0 && diff / fmax(scale, 1e-300) > g_max_rel_diff) g_max_rel_diff = diff / fmax(scale, 1e-300);
+    if (diff > g_max_abs_diff) g_max_abs_diff = diff;
     g_compared++;
     g_equal += equal;
 }
@@ -397,6 +441,17 @@ static int mcu_tick(const fw_state *decoded, int resets, int stale, int64_t ref_
             break;
         }
     }
+    if (!strcmp(g_b.link, "double")) {      /* the image's own doubles, not its frames */
+        got = (int)g_last.have_command;
+        memset(cmd, 0, sizeof *cmd);
+        cmd->state_seq = g_last.cmd_state_seq;
+        cmd->t_s = g_last.cmd_t_s;
+        cmd->mode = (fw_command_mode)g_last.cmd_mode;
+        cmd->n = (int)g_last.cmd_n;
+        cmd->num_tendons = (int)g_last.cmd_num_tendons;
+        for (int i = 0; i < FW_MAX_JOINTS; ++i) cmd->tau_nm[i] = cmd->num_tendons ? 0.0 : g_last.out[i];
+        for (int i = 0; i < FW_MAX_TENDONS; ++i) cmd->tension_n[i] = cmd->num_tendons ? g_last.out[i] : 0.0;
+    }
     if (g_kept < MAX_TICKS_KEPT) {
         g_tick_counts[g_kept] = (int32_t)g_last.tick_systicks;
         g_codec_counts[g_kept++] = (int32_t)g_last.codec_systicks;
@@ -416,6 +471,18 @@ static int deliver_state(const fw_state *s, fw_state *decoded, int *ok)
     fw_can_frame frames[FW_CAN_MAX_FRAMES];
     int count = 0;
     *ok = 0;
+    if (!strcmp(g_b.link, "double")) {
+        fw_link_state ls;
+        memset(&ls, 0, sizeof ls);
+        ls.seq = s->seq;
+        ls.n = s->n;
+        ls.t_s = s->t_s;
+        memcpy(ls.q_rad, s->q_rad, sizeof ls.q_rad);
+        memcpy(ls.qd_rad_s, s->qd_rad_s, sizeof ls.qd_rad_s);
+        *decoded = *s;
+        *ok = 1;
+        return send_msg(FW_LINK_STATE, &ls, sizeof ls);
+    }
     if (fw_can_encode_state(&g_can, s, frames, FW_CAN_MAX_FRAMES, &count)) return 0;   /* not sendable: no state */
     for (int k = 0; k < count; ++k) {
         if (send_frame(&frames[k])) return -1;
@@ -526,8 +593,8 @@ static void write_report(const fw_link_done *done, int params_diff)
     stats_json(f, "codec_systicks", g_codec_counts + skip, g_kept - skip);
     fprintf(f, "  \"stack_used_bytes\": %lld, \"boot_stack_used_bytes\": %lld, \"stack_size_bytes\": %lld,\n",
             (long long)done->stack_used_bytes, (long long)done->boot_stack_used_bytes, (long long)done->stack_size_bytes);
-    fprintf(f, "  \"commands_compared\": %lld, \"commands_bit_equal\": %lld, \"max_rel_diff\": %.3e,\n",
-            (long long)g_compared, (long long)g_equal, g_max_rel_diff);
+    fprintf(f, "  \"link\": \"%s\", \"commands_compared\": %lld, \"commands_bit_equal\": %lld, \"max_rel_diff\": %.3e, "
+            "\"max_abs_diff\": %.3e,\n", g_b.link, (long long)g_compared, (long long)g_equal, g_max_rel_diff, g_max_abs_diff);
     fprintf(f, "  \"params\": %d, \"params_differ\": %d\n}\n", g_mcu_pcount, params_diff);
     fclose(f);
 }
@@ -552,6 +619,7 @@ int main(int argc, char **argv)
     if (start_qemu(err, sizeof err)) { stop_qemu(); fprintf(stderr, "rcs-mcu: %s\n", err); return 4; }
     if (boot(err, sizeof err)) { stop_qemu(); return die(err); }
     const int pdiff = params_differ();
+    if (adopt_image_config()) { stop_qemu(); return die("the image's configuration is rejected by the native core"); }
     const char *url = g_s.opt.lcm_url[0] ? g_s.opt.lcm_url : NULL;
     if (fw_lcm_open(url, m->n, &g_port)) {
         stop_qemu();
