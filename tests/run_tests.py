@@ -77,7 +77,7 @@ def run_integration(build, k):
     print("== integration (pytest)", flush=True)
     env = dict(os.environ, RCS_BUILD=str(build), PYTHONDONTWRITEBYTECODE="1")
     cmd = [sys.executable, "-m", "pytest", "-q", "-p", "no:cacheprovider", str(ROOT / "tests/integration"),
-           str(ROOT / "tests/hil")]
+           str(ROOT / "tests/hil"), str(ROOT / "tests/mcu")]
     if k:
         cmd += ["-k", k]
     p = subprocess.run(cmd, env=env, capture_output=True, text=True)

@@ -64,6 +64,7 @@ static fw_link_tick_out g_last;
 static fw_ctrl_data g_mirror;
 static int64_t g_compared, g_equal, g_cmd_ticks;
 static double g_max_rel_diff, g_max_abs_diff;
+static int64_t g_loop_t0_ns, g_loop_t1_ns;      /* wall time of the lockstep loop */
 static int32_t g_tick_counts[MAX_TICKS_KEPT], g_codec_counts[MAX_TICKS_KEPT];
 static int64_t g_kept;
 
@@ -542,9 +543,11 @@ static int run_lockstep(char *err, size_t errlen)
         got = g_port.poll_state(&g_port, &s, 100000);
     }
     if (!got) { snprintf(err, errlen, "no state on ARM_STATE within %g s", g_s.opt.wait_state_s); return 3; }
+    g_loop_t0_ns = now_ns();
     for (;;) {
         int done = 0;
         if (on_state(&s, &last_seq, &done, err, errlen)) return 4;
+        g_loop_t1_ns = now_ns();
         if (done) return 0;
         got = 0;
         const int64_t deadline = now_ns() + (int64_t)(g_s.opt.lockstep_timeout_s * 1e9);
@@ -595,6 +598,8 @@ static void write_report(const fw_link_done *done, int params_diff)
             (long long)done->stack_used_bytes, (long long)done->boot_stack_used_bytes, (long long)done->stack_size_bytes);
     fprintf(f, "  \"link\": \"%s\", \"commands_compared\": %lld, \"commands_bit_equal\": %lld, \"max_rel_diff\": %.3e, "
             "\"max_abs_diff\": %.3e,\n", g_b.link, (long long)g_compared, (long long)g_equal, g_max_rel_diff, g_max_abs_diff);
+    const double wall_s = (double)(g_loop_t1_ns - g_loop_t0_ns) * 1e-9;
+    fprintf(f, "  \"loop_wall_s\": %.3f, \"ticks_per_wall_s\": %.0f,\n", wall_s, wall_s > 0 ? (double)g_last.ticks / wall_s : 0.0);
     fprintf(f, "  \"params\": %d, \"params_differ\": %d\n}\n", g_mcu_pcount, params_diff);
     fclose(f);
 }

@@ -92,6 +92,11 @@ def fifo_available():
         return False
 
 
+# How long run() waits for the firmware's CTRL_CONFIG (an emulated M4F spends
+# minutes of wall time on the gain design at boot: host/tools/mcu_budgets.py).
+ANNOUNCE_TIMEOUT_S = 30.0
+
+
 def wait_announced(url_or_listener, fw, timeout_s=30.0):
     """Waits until the firmware process fw announces itself on CTRL_CONFIG (or
     exits, or timeout_s passes): start the plant after it, so the firmware hears
@@ -146,7 +151,7 @@ def run(log_path, fw_args, sim_args, build="build", duration_s=4.0, clock="locks
         listener = lcmnet.Peer(url)
         fw = subprocess.Popen(fw_cmd, env=dict(env, **(fw_env or {})), preexec_fn=lower,
                               stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
-        wait_announced(listener, fw)       # the plant starts once the firmware listens
+        wait_announced(listener, fw, ANNOUNCE_TIMEOUT_S)   # the plant starts once the firmware listens
         sim = subprocess.Popen(sim_cmd, env=env, preexec_fn=lower,
                                stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
         try:

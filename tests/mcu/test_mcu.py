@@ -5,22 +5,36 @@ native copy of the core's for the same states (or differ in the last bits
 where libm does); two fault cells; the heap trap; the budgets against
 tests/mcu/budgets.json and the static stack bound."""
 import json
+import os
 import subprocess
+import sys
 from pathlib import Path
 
 import pytest
 
-import analyze_run
-import fault_cells
-import mcu_budget
-import scenario
-
 ROOT = Path(__file__).resolve().parents[2]
+BUILD = Path(os.environ.get("RCS_BUILD", ROOT / "build"))
+sys.path.insert(0, str(ROOT / "host" / "tools"))
+sys.path.insert(0, str(BUILD / "gen" / "py"))
+sys.path.insert(0, str(ROOT / "tests" / "integration"))
+import analyze_run  # noqa: E402
+import fault_cells  # noqa: E402
+import mcu_budget  # noqa: E402
+import scenario  # noqa: E402
+
 BUDGETS = json.loads((ROOT / "tests/mcu/budgets.json").read_text())
 # The libm of newlib and of glibc differ in the last bits of sin, cos, atan2, ..:
 # the image's commands against the native core's, relative to the command's size.
 LIBM_REL = 1e-12
 ROBOTS = ("arm2", "puma560", "xjoint2")
+
+
+@pytest.fixture(scope="module")
+def build():
+    for exe in ("bin/rcs-fw", "bin/rcs-sim", "bin/rcs-mcu", "mcu/m7/rcs-fw-mcu.elf", "mcu/m7/heap-probe.elf"):
+        if not (BUILD / exe).exists():
+            pytest.fail(f"{BUILD / exe} is missing: run `make all tests` first")
+    return BUILD
 
 
 def mcu(build, report, link="can", image="m7/rcs-fw-mcu.elf", machine="mps2-an500"):
