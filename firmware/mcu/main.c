@@ -15,29 +15,53 @@
 #include "mcu.h"
 #include "robot_load.h"
 #include "semihost.h"
+#ifdef FW_MCU_LINK_UART
+#include "uart.h"
+#endif
 
 static fw_setup g_s;
 static fw_can_cfg g_can;
 static fw_can_rx g_rx;
 static uint8_t g_msg[FW_LINK_MAX_PAYLOAD + 1];
 static char g_line[512];
-static int g_in = -1, g_out = -1;
+#ifndef FW_MCU_LINK_UART
+static int g_in = -1, g_out = -1;      /* the semihosting pipes */
+#endif
 static unsigned g_cmd_counter;
+
+/* The link's bytes: semihosting pipes, or the board's UART (FW_MCU_LINK_UART). */
+static int link_write(const void *buf, size_t len)
+{
+#ifdef FW_MCU_LINK_UART
+    return fw_uart_write(buf, len);
+#else
+    return fw_sh_write(g_out, buf, len);
+#endif
+}
+
+static int link_read(void *buf, size_t len)
+{
+#ifdef FW_MCU_LINK_UART
+    return fw_uart_read_all(buf, len);
+#else
+    return fw_sh_read_all(g_in, buf, len);
+#endif
+}
 
 static int send_msg(int type, const void *payload, size_t len)
 {
     uint8_t h[FW_LINK_HEADER] = {(uint8_t)type, (uint8_t)(len & 0xFF), (uint8_t)(len >> 8)};
-    if (fw_sh_write(g_out, h, sizeof h)) return -1;
-    return len ? fw_sh_write(g_out, payload, len) : 0;
+    if (link_write(h, sizeof h)) return -1;
+    return len ? link_write(payload, len) : 0;
 }
 
 static int recv_msg(int *type, size_t *len)
 {
     uint8_t h[FW_LINK_HEADER];
-    if (fw_sh_read_all(g_in, h, sizeof h)) return -1;
+    if (link_read(h, sizeof h)) return -1;
     *type = h[0];
     *len = (size_t)h[1] | (size_t)h[2] << 8;
-    if (*len && fw_sh_read_all(g_in, g_msg, *len)) return -1;
+    if (*len && link_read(g_msg, *len)) return -1;
     g_msg[*len] = 0;
     return 0;
 }
@@ -240,9 +264,13 @@ int fw_mcu_main(void)
     if (malloc(fw_mcu_probe_bytes)) fw_sh_puts("mcu: heap call returned\n");
     return FW_MCU_EXIT_OK;
 #endif
+#ifdef FW_MCU_LINK_UART
+    fw_uart_init();
+#else
     g_out = fw_sh_open(out, "wb");
     g_in = fw_sh_open(in, "rb");
     if (g_in < 0 || g_out < 0) { fw_sh_puts("mcu: cannot open the link\n"); return FW_MCU_EXIT_LINK; }
+#endif
     const int r = boot();
     if (r) return r;
     const int64_t boot_stack = (int64_t)fw_mcu_stack_used();

@@ -18,7 +18,9 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <sys/socket.h>
 #include <sys/stat.h>
+#include <sys/un.h>
 #include <sys/wait.h>
 #include <time.h>
 #include <unistd.h>
@@ -39,7 +41,7 @@
 #define MAX_GAP_TICKS 100000
 
 typedef struct {
-    char image[512], qemu[256], machine[32], report[512], link[16];
+    char image[512], qemu[256], machine[32], report[512], link[16], port[16];
     char opts[16384];            /* the options for the image: `key = value` lines */
     size_t opts_len;
 } bridge_opts;
@@ -79,6 +81,9 @@ static void usage(FILE *f)
         "  --image ELF             the image (build/mcu/m7/rcs-fw-mcu.elf)\n"
         "  --machine M             QEMU machine (default mps2-an500, the Cortex-M7; mps2-an386: M4F)\n"
         "  --qemu PATH             qemu-system-arm (default: on PATH)\n"
+        "  --port semihosting|uart the image's link: semihosting on two named pipes (default) or the\n"
+        "                          board's CMSDK UART0 on a socket (the image rcs-fw-mcu-uart.elf;\n"
+        "                          about 300 ticks/s: QEMU passes the UART one byte per main-loop pass)\n"
         "  --link can|double       states and commands as the DBC's CAN FD frames (default; their\n"
         "                          resolution: 1e-5 rad, 0.01 N m) or as doubles (the figures of\n"
         "                          rcs-fw over LCM; the image still encodes its frames, for the budget)\n"
@@ -140,6 +145,7 @@ static int parse_args(int argc, char **argv, char *err, size_t errlen)
     snprintf(g_b.qemu, sizeof g_b.qemu, "qemu-system-arm");
     snprintf(g_b.machine, sizeof g_b.machine, "mps2-an500");
     snprintf(g_b.link, sizeof g_b.link, "can");
+    snprintf(g_b.port, sizeof g_b.port, "semihosting");
     for (int i = 1; i < argc; ++i) {
         if (strncmp(argv[i], "--", 2) != 0) { snprintf(err, errlen, "unexpected argument '%s' (see --help)", argv[i]); return -1; }
         const char *key = argv[i] + 2;
@@ -153,6 +159,11 @@ static int parse_args(int argc, char **argv, char *err, size_t errlen)
         char *dst = !strcmp(key, "image") ? g_b.image : !strcmp(key, "qemu") ? g_b.qemu
                   : !strcmp(key, "machine") ? g_b.machine : !strcmp(key, "mcu-report") ? g_b.report : NULL;
         if (dst) { snprintf(dst, 256, "%s", val); continue; }
+        if (!strcmp(key, "port")) {
+            if (strcmp(val, "semihosting") && strcmp(val, "uart")) { snprintf(err, errlen, "bad value '%s' for --port: expected semihosting or uart", val); return -1; }
+            snprintf(g_b.port, sizeof g_b.port, "%s", val);
+            continue;
+        }
         if (!strcmp(key, "link")) {
             if (strcmp(val, "can") && strcmp(val, "double")) { snprintf(err, errlen, "bad value '%s' for --link: expected can or double", val); return -1; }
             snprintf(g_b.link, sizeof g_b.link, "%s", val);
@@ -264,6 +275,8 @@ static void stop_qemu(void)
         unlink(p);
         snprintf(p, sizeof p, "%s/out", g_dir);
         unlink(p);
+        snprintf(p, sizeof p, "%s/uart.sock", g_dir);
+        unlink(p);
         rmdir(g_dir);
         g_dir[0] = 0;
     }
@@ -279,14 +292,38 @@ static int start_qemu(char *err, size_t errlen)
     snprintf(out, sizeof out, "%s/out", g_dir);
     if (mkfifo(in, 0600) || mkfifo(out, 0600)) { snprintf(err, errlen, "mkfifo: %s", strerror(errno)); return -1; }
     snprintf(sh, sizeof sh, "enable=on,target=native,arg=rcs-fw-mcu,arg=%s,arg=%s", in, out);
+    const int uart = !strcmp(g_b.port, "uart");
+    char sock[300], chardev[400];
+    snprintf(sock, sizeof sock, "%s/uart.sock", g_dir);
+    snprintf(chardev, sizeof chardev, "socket,id=link,path=%s,server=on,wait=off", sock);
     g_qemu = fork();
     if (g_qemu < 0) { snprintf(err, errlen, "fork: %s", strerror(errno)); return -1; }
     if (g_qemu == 0) {
         dup2(2, 1);
-        execlp(g_b.qemu, g_b.qemu, "-M", g_b.machine, "-nographic", "-monitor", "none", "-serial", "none",
-               "-icount", "shift=0,align=off,sleep=off", "-semihosting-config", sh, "-kernel", g_b.image, (char *)NULL);
+        if (uart)
+            execlp(g_b.qemu, g_b.qemu, "-M", g_b.machine, "-nographic", "-monitor", "none", "-chardev", chardev,
+                   "-serial", "chardev:link", "-icount", "shift=0,align=off,sleep=off", "-semihosting-config", sh,
+                   "-kernel", g_b.image, (char *)NULL);
+        else
+            execlp(g_b.qemu, g_b.qemu, "-M", g_b.machine, "-nographic", "-monitor", "none", "-serial", "none",
+                   "-icount", "shift=0,align=off,sleep=off", "-semihosting-config", sh, "-kernel", g_b.image, (char *)NULL);
         fprintf(stderr, "rcs-mcu: cannot run %s: %s\n", g_b.qemu, strerror(errno));
         _exit(127);
+    }
+    if (uart) {                          /* QEMU's socket: connect once it listens */
+        struct sockaddr_un a;
+        memset(&a, 0, sizeof a);
+        a.sun_family = AF_UNIX;
+        snprintf(a.sun_path, sizeof a.sun_path, "%.100s", sock);
+        for (int i = 0; i < 200; ++i) {
+            const int fd = socket(AF_UNIX, SOCK_STREAM, 0);
+            if (fd >= 0 && connect(fd, (struct sockaddr *)&a, sizeof a) == 0) { g_to_mcu = g_from_mcu = fd; return 0; }
+            if (fd >= 0) close(fd);
+            struct timespec ts = {0, 50000000};
+            nanosleep(&ts, NULL);
+        }
+        snprintf(err, errlen, "QEMU's UART socket %s: %s", sock, strerror(errno));
+        return -1;
     }
     /* O_RDWR: opening never blocks on the other end; the image's exit is seen by waitpid */
     g_to_mcu = open(in, O_RDWR);

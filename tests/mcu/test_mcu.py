@@ -31,7 +31,8 @@ ROBOTS = ("arm2", "puma560", "xjoint2")
 
 @pytest.fixture(scope="module")
 def build():
-    for exe in ("bin/rcs-fw", "bin/rcs-sim", "bin/rcs-mcu", "mcu/m7/rcs-fw-mcu.elf", "mcu/m7/heap-probe.elf"):
+    for exe in ("bin/rcs-fw", "bin/rcs-sim", "bin/rcs-mcu", "mcu/m7/rcs-fw-mcu.elf", "mcu/m7/heap-probe.elf",
+                "mcu/m7/rcs-fw-mcu-uart.elf"):
         if not (BUILD / exe).exists():
             pytest.fail(f"{BUILD / exe} is missing: run `make all tests` first")
     return BUILD
@@ -203,3 +204,17 @@ def test_states_lost_beyond_the_freshness_limit_fault_stale_state_in_the_image(b
     # the fault latched on the (stale limit + 1)-th tick without a state
     assert faulted.bridged_ticks == fault_cells.STALE_TICKS + 1 or faulted.ticks - faulted.fresh_ticks >= fault_cells.STALE_TICKS + 1
     assert_safe_ramp(msgs, 20.0)
+
+
+def test_uart_smoke_run_closes_the_loop(build, tmp_path):
+    """The board's UART as the link (a real peripheral; about 100 ticks/s, so
+    a short run): the same frames, the same commands."""
+    rep = tmp_path / "uart.json"
+    prefix = [str(build / "bin/rcs-mcu"), "--port", "uart", "--image", str(build / "mcu/m7/rcs-fw-mcu-uart.elf"),
+              "--mcu-report", str(rep)]
+    res = scenario.run_arm2_paper(tmp_path / "uart.lcmlog", "smc_pi_sat", "feasible", build=build, duration_s=0.3,
+                                  fw_cmd_prefix=prefix)
+    assert res["fw_rc"] == 0 and res["sim_rc"] == 0, res["fw_stderr"] + res["sim_stderr"]
+    r = json.loads(rep.read_text())
+    assert r["ticks"] == 301 and r["final_state"] == "running", r
+    assert r["commands_compared"] == 301 and r["max_rel_diff"] <= LIBM_REL, r
