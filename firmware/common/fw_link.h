@@ -7,7 +7,8 @@
  *                state in full precision, to compare with rcs-fw over LCM
  *                without the CAN resolution), TICK (the 1 kHz timer fired:
  *                fw_link_tick_in), QUIT
- *   MCU -> host: PARAM (one CTRL_CONFIG figure: 8-byte double, name), READY
+ *   MCU -> host: HELLO (Ethernet: the image listens; the host sends BOOT after it),
+ *                PARAM (one CTRL_CONFIG figure: 8-byte double, name), READY
  *                or ERROR (text) after BOOT, FRAME (command frames), TICK
  *                (fw_link_tick_out after each tick), DONE (fw_link_done)
  * Records hold only 8-byte fields: the same layout on both sides. */
@@ -20,7 +21,7 @@
 
 enum {
     FW_LINK_BOOT = 'B', FW_LINK_FRAME = 'F', FW_LINK_STATE = 'S', FW_LINK_TICK = 'T', FW_LINK_QUIT = 'Q',
-    FW_LINK_PARAM = 'P', FW_LINK_READY = 'R', FW_LINK_ERROR = 'E', FW_LINK_DONE = 'D'
+    FW_LINK_PARAM = 'P', FW_LINK_READY = 'R', FW_LINK_ERROR = 'E', FW_LINK_DONE = 'D', FW_LINK_HELLO = 'H'
 };
 #define FW_LINK_HEADER 3
 #define FW_LINK_MAX_PAYLOAD 65535

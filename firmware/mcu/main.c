@@ -18,22 +18,31 @@
 #ifdef FW_MCU_LINK_UART
 #include "uart.h"
 #endif
+#ifdef FW_MCU_LINK_ETH
+#include "eth.h"
+#endif
+#if defined(FW_MCU_LINK_UART) || defined(FW_MCU_LINK_ETH)
+#define FW_MCU_LINK_PERIPHERAL 1
+#endif
 
 static fw_setup g_s;
 static fw_can_cfg g_can;
 static fw_can_rx g_rx;
 static uint8_t g_msg[FW_LINK_MAX_PAYLOAD + 1];
 static char g_line[512];
-#ifndef FW_MCU_LINK_UART
+#ifndef FW_MCU_LINK_PERIPHERAL
 static int g_in = -1, g_out = -1;      /* the semihosting pipes */
 #endif
 static unsigned g_cmd_counter;
 
-/* The link's bytes: semihosting pipes, or the board's UART (FW_MCU_LINK_UART). */
+/* The link's bytes: semihosting pipes, or the board's UART (FW_MCU_LINK_UART)
+ * or Ethernet (FW_MCU_LINK_ETH). */
 static int link_write(const void *buf, size_t len)
 {
-#ifdef FW_MCU_LINK_UART
+#if defined(FW_MCU_LINK_UART)
     return fw_uart_write(buf, len);
+#elif defined(FW_MCU_LINK_ETH)
+    return fw_eth_write(buf, len);
 #else
     return fw_sh_write(g_out, buf, len);
 #endif
@@ -41,8 +50,10 @@ static int link_write(const void *buf, size_t len)
 
 static int link_read(void *buf, size_t len)
 {
-#ifdef FW_MCU_LINK_UART
+#if defined(FW_MCU_LINK_UART)
     return fw_uart_read_all(buf, len);
+#elif defined(FW_MCU_LINK_ETH)
+    return fw_eth_read_all(buf, len);
 #else
     return fw_sh_read_all(g_in, buf, len);
 #endif
@@ -239,6 +250,9 @@ static __attribute__((noinline)) int run(int64_t boot_stack)
             done.calib_instructions = 200000;
             done.calib_systicks = fw_mcu_systick_calibrate();
             send_msg(FW_LINK_DONE, &done, sizeof done);
+#ifdef FW_MCU_LINK_ETH
+            fw_eth_flush();
+#endif
             return FW_MCU_EXIT_OK;
         }
     }
@@ -264,8 +278,12 @@ int fw_mcu_main(void)
     if (malloc(fw_mcu_probe_bytes)) fw_sh_puts("mcu: heap call returned\n");
     return FW_MCU_EXIT_OK;
 #endif
-#ifdef FW_MCU_LINK_UART
+#if defined(FW_MCU_LINK_UART)
     fw_uart_init();
+#elif defined(FW_MCU_LINK_ETH)
+    fw_eth_init();
+    send_msg(FW_LINK_HELLO, NULL, 0);  /* a frame is lost if sent before QEMU's socket is up: the host waits */
+    fw_eth_flush();
 #else
     g_out = fw_sh_open(out, "wb");
     g_in = fw_sh_open(in, "rb");

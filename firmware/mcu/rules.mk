@@ -16,7 +16,7 @@ MCU_CPU_m4     := -mcpu=cortex-m4 -mfpu=fpv4-sp-d16 -mfloat-abi=hard
 MCU_LDFLAGS    := -nostartfiles -T firmware/mcu/mcu.ld -Wl,--gc-sections -Wl,--no-warn-rwx-segments
 MCU_LIBS       := -lm -lc -lgcc
 MCU_IMAGES     := $(MCU_DIR)/m7/rcs-fw-mcu.elf $(MCU_DIR)/m4/rcs-fw-mcu.elf $(MCU_DIR)/m7/heap-probe.elf \
-                  $(MCU_DIR)/m7/rcs-fw-mcu-uart.elf
+                  $(MCU_DIR)/m7/rcs-fw-mcu-uart.elf $(MCU_DIR)/m7/rcs-fw-mcu-eth.elf
 
 define mcu_variant
 $(MCU_DIR)/$(1)/obj/%.o: %.c
@@ -31,12 +31,17 @@ $(MCU_DIR)/$(1)/probe/uart_main.o: firmware/mcu/main.c
 	@mkdir -p $$(dir $$@)
 	$(ARM_CC) $(MCU_COMMON) $(MCU_CPU_$(1)) -DFW_MCU_LINK_UART -c $$< -o $$@
 
-$(MCU_DIR)/$(1)/rcs-fw-mcu-uart.elf: $(patsubst %.c,$(MCU_DIR)/$(1)/obj/%.o,$(filter-out firmware/mcu/main.c,$(MCU_SRCS))) \
-                                     $(MCU_DIR)/$(1)/obj/firmware/mcu/uart.o $(MCU_DIR)/$(1)/probe/uart_main.o \
-                                     $(MCU_DIR)/$(1)/libheap_trap.a firmware/mcu/mcu.ld
+$(MCU_DIR)/$(1)/probe/eth_main.o: firmware/mcu/main.c
+	@mkdir -p $$(dir $$@)
+	$(ARM_CC) $(MCU_COMMON) $(MCU_CPU_$(1)) -DFW_MCU_LINK_ETH -c $$< -o $$@
+
+# The peripheral links (smoke runs): the image with the UART or the Ethernet.
+$(MCU_DIR)/$(1)/rcs-fw-mcu-%.elf: $(patsubst %.c,$(MCU_DIR)/$(1)/obj/%.o,$(filter-out firmware/mcu/main.c,$(MCU_SRCS))) \
+                                  $(MCU_DIR)/$(1)/obj/firmware/mcu/%.o $(MCU_DIR)/$(1)/probe/%_main.o \
+                                  $(MCU_DIR)/$(1)/libheap_trap.a firmware/mcu/mcu.ld
 	$(ARM_CC) $(MCU_CPU_$(1)) -mthumb $(MCU_LDFLAGS) \
 	  $(patsubst %.c,$(MCU_DIR)/$(1)/obj/%.o,$(filter-out firmware/mcu/main.c,$(MCU_SRCS))) \
-	  $(MCU_DIR)/$(1)/obj/firmware/mcu/uart.o $(MCU_DIR)/$(1)/probe/uart_main.o $(MCU_DIR)/$(1)/libheap_trap.a $(MCU_LIBS) -o $$@
+	  $(MCU_DIR)/$(1)/obj/firmware/mcu/$$*.o $(MCU_DIR)/$(1)/probe/$$*_main.o $(MCU_DIR)/$(1)/libheap_trap.a $(MCU_LIBS) -o $$@
 
 $(MCU_DIR)/$(1)/libheap_trap.a: $(MCU_DIR)/$(1)/obj/firmware/mcu/heap_trap.o
 	rm -f $$@ && $(ARM_AR) rcs $$@ $$^

@@ -21,6 +21,9 @@
 #include <sys/socket.h>
 #include <sys/stat.h>
 #include <sys/un.h>
+#include <netinet/in.h>
+#include <arpa/inet.h>
+#include <poll.h>
 #include <sys/wait.h>
 #include <time.h>
 #include <unistd.h>
@@ -53,6 +56,12 @@ static fw_can_rx g_state_rx, g_cmd_rx;
 static fw_port g_port;
 static pid_t g_qemu = -1;
 static int g_to_mcu = -1, g_from_mcu = -1;
+/* --port eth: the link's bytes in raw Ethernet frames on QEMU's UDP socket netdev */
+#define ETH_TYPE 0x88B5u
+#define ETH_MAX_PAYLOAD 1400
+static struct sockaddr_in g_qemu_addr;
+static uint8_t g_eth_tx[16 + ETH_MAX_PAYLOAD], g_eth_rx[2048];
+static size_t g_eth_tx_len = 16, g_eth_rx_len, g_eth_rx_pos;
 static char g_dir[256];
 static uint8_t g_msg[FW_LINK_MAX_PAYLOAD + 1];
 static uint8_t g_boot[FW_LINK_MAX_PAYLOAD];
@@ -81,9 +90,10 @@ static void usage(FILE *f)
         "  --image ELF             the image (build/mcu/m7/rcs-fw-mcu.elf)\n"
         "  --machine M             QEMU machine (default mps2-an500, the Cortex-M7; mps2-an386: M4F)\n"
         "  --qemu PATH             qemu-system-arm (default: on PATH)\n"
-        "  --port semihosting|uart the image's link: semihosting on two named pipes (default) or the\n"
-        "                          board's CMSDK UART0 on a socket (the image rcs-fw-mcu-uart.elf;\n"
-        "                          about 300 ticks/s: QEMU passes the UART one byte per main-loop pass)\n"
+        "  --port semihosting|uart|eth   the image's link: semihosting on two named pipes (default),\n"
+        "                          the board's CMSDK UART0 on a socket (image rcs-fw-mcu-uart.elf; QEMU\n"
+        "                          passes the UART one byte per main-loop pass) or its LAN9118 Ethernet\n"
+        "                          on a UDP socket, one frame per tick each way (rcs-fw-mcu-eth.elf)\n"
         "  --link can|double       states and commands as the DBC's CAN FD frames (default; their\n"
         "                          resolution: 1e-5 rad, 0.01 N m) or as doubles (the figures of\n"
         "                          rcs-fw over LCM; the image still encodes its frames, for the budget)\n"
@@ -160,7 +170,10 @@ static int parse_args(int argc, char **argv, char *err, size_t errlen)
                   : !strcmp(key, "machine") ? g_b.machine : !strcmp(key, "mcu-report") ? g_b.report : NULL;
         if (dst) { snprintf(dst, 256, "%s", val); continue; }
         if (!strcmp(key, "port")) {
-            if (strcmp(val, "semihosting") && strcmp(val, "uart")) { snprintf(err, errlen, "bad value '%s' for --port: expected semihosting or uart", val); return -1; }
+            if (strcmp(val, "semihosting") && strcmp(val, "uart") && strcmp(val, "eth")) {
+                snprintf(err, errlen, "bad value '%s' for --port: expected semihosting, uart or eth", val);
+                return -1;
+            }
             snprintf(g_b.port, sizeof g_b.port, "%s", val);
             continue;
         }
@@ -207,8 +220,65 @@ static int robot_text(char *out, size_t cap, size_t *len, char *err, size_t errl
 
 /* ------------------------------------------------------------ the link */
 
+static int eth_flush(void)
+{
+    if (g_eth_tx_len <= 16) return 0;
+    static const uint8_t hdr[14] = {0x02, 0, 0, 0, 0, 0x01, 0x02, 0, 0, 0, 0, 0x02, ETH_TYPE >> 8, ETH_TYPE & 0xFF};
+    memcpy(g_eth_tx, hdr, 14);
+    const size_t payload = g_eth_tx_len - 16;
+    g_eth_tx[14] = (uint8_t)(payload & 0xFF);
+    g_eth_tx[15] = (uint8_t)(payload >> 8);
+    size_t len = g_eth_tx_len;
+    if (len < 60) { memset(g_eth_tx + len, 0, 60 - len); len = 60; }
+    const ssize_t w = sendto(g_to_mcu, g_eth_tx, len, 0, (const struct sockaddr *)&g_qemu_addr, sizeof g_qemu_addr);
+    g_eth_tx_len = 16;
+    return w == (ssize_t)len ? 0 : -1;
+}
+
+static int eth_write(const void *buf, size_t len)
+{
+    const uint8_t *p = buf;
+    while (len) {
+        size_t n = sizeof g_eth_tx - g_eth_tx_len;
+        if (n > len) n = len;
+        memcpy(g_eth_tx + g_eth_tx_len, p, n);
+        g_eth_tx_len += n;
+        p += n;
+        len -= n;
+        if (g_eth_tx_len == sizeof g_eth_tx && eth_flush()) return -1;
+    }
+    return 0;
+}
+
+/* The image's frames (its EtherType; the payload length leads the payload). */
+static int eth_read_all(void *buf, size_t len)
+{
+    uint8_t *p = buf;
+    while (len) {
+        if (g_eth_rx_pos >= g_eth_rx_len) {
+            if (eth_flush()) return -1;                  /* about to wait: send what is pending */
+            struct pollfd pfd = {.fd = g_from_mcu, .events = POLLIN, .revents = 0};
+            if (poll(&pfd, 1, 10000) <= 0) return -1;    /* the image is silent: gone */
+            const ssize_t r = recv(g_from_mcu, g_eth_rx, sizeof g_eth_rx, 0);
+            if (r < 16 || g_eth_rx[12] != (ETH_TYPE >> 8) || g_eth_rx[13] != (ETH_TYPE & 0xFF)) continue;
+            const size_t n = (size_t)g_eth_rx[14] | (size_t)g_eth_rx[15] << 8;
+            if (n + 16 > (size_t)r) continue;
+            g_eth_rx_pos = 16;
+            g_eth_rx_len = 16 + n;
+        }
+        size_t n = g_eth_rx_len - g_eth_rx_pos;
+        if (n > len) n = len;
+        memcpy(p, g_eth_rx + g_eth_rx_pos, n);
+        g_eth_rx_pos += n;
+        p += n;
+        len -= n;
+    }
+    return 0;
+}
+
 static int write_all(int fd, const void *buf, size_t len)
 {
+    if (!strcmp(g_b.port, "eth")) return eth_write(buf, len);
     const uint8_t *p = buf;
     while (len) {
         const ssize_t w = write(fd, p, len);
@@ -222,6 +292,7 @@ static int write_all(int fd, const void *buf, size_t len)
 
 static int read_all(int fd, void *buf, size_t len)
 {
+    if (!strcmp(g_b.port, "eth")) return eth_read_all(buf, len);
     uint8_t *p = buf;
     while (len) {
         const ssize_t r = read(fd, p, len);
@@ -292,7 +363,27 @@ static int start_qemu(char *err, size_t errlen)
     snprintf(out, sizeof out, "%s/out", g_dir);
     if (mkfifo(in, 0600) || mkfifo(out, 0600)) { snprintf(err, errlen, "mkfifo: %s", strerror(errno)); return -1; }
     snprintf(sh, sizeof sh, "enable=on,target=native,arg=rcs-fw-mcu,arg=%s,arg=%s", in, out);
-    const int uart = !strcmp(g_b.port, "uart");
+    const int uart = !strcmp(g_b.port, "uart"), eth = !strcmp(g_b.port, "eth");
+    char nic[160];
+    if (eth) {                           /* a UDP socket of ours, and a free port for QEMU's end */
+        struct sockaddr_in a;
+        socklen_t alen = sizeof a;
+        memset(&a, 0, sizeof a);
+        a.sin_family = AF_INET;
+        a.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
+        const int q = socket(AF_INET, SOCK_DGRAM, 0);
+        g_to_mcu = g_from_mcu = socket(AF_INET, SOCK_DGRAM, 0);
+        if (q < 0 || g_to_mcu < 0 || bind(q, (struct sockaddr *)&a, sizeof a) || bind(g_to_mcu, (struct sockaddr *)&a, sizeof a)) {
+            snprintf(err, errlen, "UDP socket: %s", strerror(errno));
+            return -1;
+        }
+        getsockname(q, (struct sockaddr *)&g_qemu_addr, &alen);
+        alen = sizeof a;
+        getsockname(g_to_mcu, (struct sockaddr *)&a, &alen);
+        close(q);
+        snprintf(nic, sizeof nic, "socket,udp=127.0.0.1:%u,localaddr=127.0.0.1:%u", (unsigned)ntohs(a.sin_port),
+                 (unsigned)ntohs(g_qemu_addr.sin_port));
+    }
     char sock[300], chardev[400];
     snprintf(sock, sizeof sock, "%s/uart.sock", g_dir);
     snprintf(chardev, sizeof chardev, "socket,id=link,path=%s,server=on,wait=off", sock);
@@ -300,7 +391,11 @@ static int start_qemu(char *err, size_t errlen)
     if (g_qemu < 0) { snprintf(err, errlen, "fork: %s", strerror(errno)); return -1; }
     if (g_qemu == 0) {
         dup2(2, 1);
-        if (uart)
+        if (eth)
+            execlp(g_b.qemu, g_b.qemu, "-M", g_b.machine, "-nographic", "-monitor", "none", "-serial", "none",
+                   "-nic", nic, "-icount", "shift=0,align=off,sleep=off", "-semihosting-config", sh,
+                   "-kernel", g_b.image, (char *)NULL);
+        else if (uart)
             execlp(g_b.qemu, g_b.qemu, "-M", g_b.machine, "-nographic", "-monitor", "none", "-chardev", chardev,
                    "-serial", "chardev:link", "-icount", "shift=0,align=off,sleep=off", "-semihosting-config", sh,
                    "-kernel", g_b.image, (char *)NULL);
@@ -309,6 +404,12 @@ static int start_qemu(char *err, size_t errlen)
                    "-icount", "shift=0,align=off,sleep=off", "-semihosting-config", sh, "-kernel", g_b.image, (char *)NULL);
         fprintf(stderr, "rcs-mcu: cannot run %s: %s\n", g_b.qemu, strerror(errno));
         _exit(127);
+    }
+    if (eth) {                           /* the image's HELLO: QEMU's end is up, the image listens */
+        int type;
+        size_t len;
+        if (recv_msg(&type, &len) || type != FW_LINK_HELLO) { snprintf(err, errlen, "no HELLO from the image over Ethernet"); return -1; }
+        return 0;
     }
     if (uart) {                          /* QEMU's socket: connect once it listens */
         struct sockaddr_un a;

@@ -32,7 +32,7 @@ ROBOTS = ("arm2", "puma560", "xjoint2")
 @pytest.fixture(scope="module")
 def build():
     for exe in ("bin/rcs-fw", "bin/rcs-sim", "bin/rcs-mcu", "mcu/m7/rcs-fw-mcu.elf", "mcu/m7/heap-probe.elf",
-                "mcu/m7/rcs-fw-mcu-uart.elf"):
+                "mcu/m7/rcs-fw-mcu-uart.elf", "mcu/m7/rcs-fw-mcu-eth.elf"):
         if not (BUILD / exe).exists():
             pytest.fail(f"{BUILD / exe} is missing: run `make all tests` first")
     return BUILD
@@ -218,3 +218,17 @@ def test_uart_smoke_run_closes_the_loop(build, tmp_path):
     r = json.loads(rep.read_text())
     assert r["ticks"] == 301 and r["final_state"] == "running", r
     assert r["commands_compared"] == 301 and r["max_rel_diff"] <= LIBM_REL, r
+
+
+def test_ethernet_smoke_run_closes_the_loop(build, tmp_path):
+    """The board's LAN9118 Ethernet as the link (QEMU's UDP socket netdev, one
+    frame per tick each way): the Puma scenario, the same commands."""
+    rep = tmp_path / "eth.json"
+    prefix = [str(build / "bin/rcs-mcu"), "--port", "eth", "--image", str(build / "mcu/m7/rcs-fw-mcu-eth.elf"),
+              "--mcu-report", str(rep)]
+    res = scenario.run_puma(tmp_path / "eth.lcmlog", "smc_pi_sat", build=build, duration_s=0.5, fw_cmd_prefix=prefix)
+    assert res["fw_rc"] == 0 and res["sim_rc"] == 0, res["fw_stderr"] + res["sim_stderr"]
+    r = json.loads(rep.read_text())
+    assert r["ticks"] == 501 and r["final_state"] == "running", r
+    assert r["commands_compared"] == 501 and r["max_rel_diff"] <= LIBM_REL, r
+    assert r["stack_used_bytes"] > 0, r          # the closing message came back
