@@ -71,3 +71,5 @@ mcu-budgets: deps
 	$(PY) host/tools/mcu_budgets.py --build $(BUILD) --json $(BUILD)/mcu/budgets.json
 
 TEST_BINS += $(MCU_IMAGES)
+# the peripheral links' objects are made through a pattern rule: keep them
+.SECONDARY: $(foreach v,m7 m4,$(foreach l,uart eth,$(MCU_DIR)/$(v)/obj/firmware/mcu/$(l).o $(MCU_DIR)/$(v)/probe/$(l)_main.o))
