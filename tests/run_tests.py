@@ -164,7 +164,7 @@ def run_fuzz(build, seconds):
 
 
 STAGES = ("unit", "integration", "asan", "fuzz")
-INTEGRATION_PATHS = ("tests/integration", "tests/hil")
+INTEGRATION_PATHS = ("tests/integration", "tests/hil", "tests/mcu")
 # make check: the closed loops of the three robots over LCM in lockstep (no VM, no real-time run).
 CHECK_PATHS = ("tests/integration/test_arm2_closed_loop.py", "tests/integration/test_puma_closed_loop.py",
                "tests/integration/test_tendon_closed_loop.py")
