@@ -1,0 +1,57 @@
+# The rcs Python package: the C++ serial-link, two-link and tendon models of
+# host/src compiled into one nanobind extension (rcs._core), the robot files of
+# host/robots and the LCM types of lcmtypes (lcm-gen --python) installed with
+# it, so the wheel carries the same parameters and message types as the C++
+# tools (copied at build time, never kept twice in the repository).
+cmake_minimum_required(VERSION 3.18)
+project(rcs LANGUAGES CXX)
+
+set(CMAKE_CXX_STANDARD 17)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_POSITION_INDEPENDENT_CODE ON)
+if(NOT CMAKE_BUILD_TYPE)
+  set(CMAKE_BUILD_TYPE Release)
+endif()
+
+get_filename_component(RCS_REPO "${CMAKE_CURRENT_SOURCE_DIR}/../.." ABSOLUTE)
+
+find_package(Python 3.9 REQUIRED COMPONENTS Interpreter Development.Module)
+find_package(nanobind CONFIG REQUIRED)
+find_package(Eigen3 3.3 NO_MODULE)
+if(NOT Eigen3_FOUND)
+  find_path(EIGEN3_INCLUDE_DIR Eigen/Core PATHS /usr/include/eigen3 /usr/local/include/eigen3 REQUIRED)
+  add_library(Eigen3::Eigen INTERFACE IMPORTED)
+  set_target_properties(Eigen3::Eigen PROPERTIES INTERFACE_INCLUDE_DIRECTORIES "${EIGEN3_INCLUDE_DIR}")
+endif()
+
+# Only the sources the bindings reach (not the CAN DBC reader).
+set(RCS_HOST_SOURCES robot_file serial_link spatial kinematics dynamics trajectory arm2 tendon)
+list(TRANSFORM RCS_HOST_SOURCES PREPEND "${RCS_REPO}/host/src/")
+list(TRANSFORM RCS_HOST_SOURCES APPEND ".cpp")
+
+nanobind_add_module(_core NB_STATIC src/core.cpp ${RCS_HOST_SOURCES})
+target_include_directories(_core PRIVATE "${RCS_REPO}/host/include")
+target_link_libraries(_core PRIVATE Eigen3::Eigen)
+target_compile_options(_core PRIVATE -Wno-maybe-uninitialized)
+install(TARGETS _core LIBRARY DESTINATION rcs)
+
+# Type stubs of the extension, from its docstrings and signatures.
+nanobind_add_stub(_core_stub MODULE _core OUTPUT _core.pyi PYTHON_PATH $<TARGET_FILE_DIR:_core> DEPENDS _core)
+install(FILES "${CMAKE_CURRENT_BINARY_DIR}/_core.pyi" DESTINATION rcs)
+
+file(GLOB RCS_ROBOT_FILES "${RCS_REPO}/host/robots/*.robot")
+install(FILES ${RCS_ROBOT_FILES} DESTINATION rcs/robots)
+
+# The message types for rcs.log: generated from lcmtypes/*.lcm into rcs.msg.
+file(GLOB RCS_LCM_TYPES "${RCS_REPO}/lcmtypes/*.lcm")
+find_program(LCM_GEN lcm-gen REQUIRED)
+set(RCS_MSG_DIR "${CMAKE_CURRENT_BINARY_DIR}/msg")
+add_custom_command(
+  OUTPUT "${RCS_MSG_DIR}/rcs/__init__.py"
+  COMMAND ${CMAKE_COMMAND} -E rm -rf "${RCS_MSG_DIR}"
+  COMMAND ${CMAKE_COMMAND} -E make_directory "${RCS_MSG_DIR}"
+  COMMAND ${LCM_GEN} -p --ppath "${RCS_MSG_DIR}" ${RCS_LCM_TYPES}
+  DEPENDS ${RCS_LCM_TYPES}
+  COMMENT "lcm-gen --python of lcmtypes/*.lcm")
+add_custom_target(rcs_msg ALL DEPENDS "${RCS_MSG_DIR}/rcs/__init__.py")
+install(DIRECTORY "${RCS_MSG_DIR}/rcs/" DESTINATION rcs/msg)
