@@ -33,7 +33,8 @@ GEN := $(BUILD)/gen
 DEB_PKGS := build-essential pkg-config liblcm-dev liblcm-bin libglib2.0-dev libeigen3-dev \
             libgtest-dev libbenchmark-dev libceres-dev gcc-arm-none-eabi libnewlib-arm-none-eabi \
             python3 python3-numpy python3-matplotlib python3-pytest python3-venv can-utils \
-            qemu-system-x86 busybox-static xz-utils iproute2 clang-14 libclang-rt-14-dev
+            qemu-system-x86 busybox-static xz-utils iproute2 clang-14 libclang-rt-14-dev \
+            cmake ninja-build
 
 ALL_TARGETS :=
 TEST_BINS   :=
@@ -42,6 +43,7 @@ include lcmtypes/rules.mk
 include firmware/rules.mk
 include firmware/can/rules.mk
 include host/rules.mk
+include host/python/rules.mk
 include identification/rules.mk
 include tests/rules.mk
 include tests/hil/rules.mk

@@ -62,10 +62,11 @@ Arg get_arg(nb::handle h, const std::vector<size_t>& tail, const char* fn, const
   Arg a;
   if (h.is_none()) bad(fn, std::string(name) + " is required");
   if (!nb::try_cast<In>(h, a.arr, true)) {
-    static nb::object asarray = nb::module_::import_("numpy").attr("ascontiguousarray");
+    // Never destroyed: it would outlive the interpreter at exit.
+    static nb::object* asarray = new nb::object(nb::module_::import_("numpy").attr("ascontiguousarray"));
     nb::object conv;
     try {
-      conv = asarray(h, "dtype"_a = "float64");
+      conv = (*asarray)(h, "dtype"_a = "float64");
     } catch (nb::python_error& e) {
       bad(fn, std::string(name) + " is not an array of numbers");
     }
@@ -332,8 +333,8 @@ Eigen::VectorXd as_vecx(nb::handle h, size_t n, const char* fn, const char* name
 }
 
 size_t length_of(nb::handle h, const char* fn, const char* name) {
-  static nb::object asarray = nb::module_::import_("numpy").attr("asarray");
-  nb::object arr = asarray(h, "dtype"_a = "float64");
+  static nb::object* asarray = new nb::object(nb::module_::import_("numpy").attr("asarray"));
+  nb::object arr = (*asarray)(h, "dtype"_a = "float64");
   const size_t nd = nb::cast<size_t>(arr.attr("ndim"));
   if (nd != 1) bad(fn, std::string(name) + " must be a vector");
   return nb::cast<size_t>(arr.attr("size"));
@@ -422,7 +423,7 @@ NB_MODULE(_core, m) {
       .def_prop_ro("qlim", [](const Robot& r) {
             OutBuf o = new_out(0, {2, r.n()});
             put_vec(o.p, r.model.qlim_min()), put_vec(o.p + r.n(), r.model.qlim_max());
-            return o.arr;
+            return o.arr.cast();
           }, "Joint limits, shape (2, n): row 0 the minimum, row 1 the maximum (rad or m).")
       .def_prop_ro("poses", [](const Robot& r) {
             nb::dict d;
