@@ -55,3 +55,5 @@ add_custom_command(
   COMMENT "lcm-gen --python of lcmtypes/*.lcm")
 add_custom_target(rcs_msg ALL DEPENDS "${RCS_MSG_DIR}/rcs/__init__.py")
 install(DIRECTORY "${RCS_MSG_DIR}/rcs/" DESTINATION rcs/msg)
+# The declarations too: rcs.log reads field types and array sizes from them (JSON Schema).
+install(FILES ${RCS_LCM_TYPES} DESTINATION rcs/msg)

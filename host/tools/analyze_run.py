@@ -24,7 +24,8 @@ from pathlib import Path
 
 import numpy as np
 
-sys.path.insert(0, str(Path(__file__).resolve().parent))
+# The one LCM log reader, shared with the rcs package (rcs.log).
+sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "python" / "rcs"))
 from lcmlog import LogError, LogReader  # noqa: E402
 
 REPO_ROOT = Path(__file__).resolve().parents[2]

@@ -8,6 +8,7 @@ import pytest
 ROOT = Path(__file__).resolve().parents[2]
 BUILD = Path(os.environ.get("RCS_BUILD", ROOT / "build"))
 sys.path.insert(0, str(ROOT / "host" / "tools"))
+sys.path.insert(0, str(ROOT / "host" / "python" / "rcs"))  # lcmlog, the one LCM log reader
 sys.path.insert(0, str(BUILD / "gen" / "py"))
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 

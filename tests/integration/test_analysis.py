@@ -1,4 +1,4 @@
-"""Tests of the LCM log reader (host/tools/lcmlog.py) and the run analysis
+"""Tests of the LCM log reader (host/python/rcs/lcmlog.py) and the run analysis
 (host/tools/analyze_run.py) on synthetic logs with known signals, written here
 in the exact lcm-logger format. Run: /usr/bin/python3 -m pytest tests/integration
 """
@@ -17,6 +17,7 @@ import pytest
 REPO = Path(__file__).resolve().parents[2]
 TOOLS = REPO / "host" / "tools"
 sys.path.insert(0, str(TOOLS))
+sys.path.insert(0, str(REPO / "host" / "python" / "rcs"))
 import analyze_run as ar  # noqa: E402
 import lcmlog  # noqa: E402
 

@@ -1,4 +1,7 @@
-"""Reader of the LCM event log format written by lcm-logger.
+"""Reader of the LCM event log format written by lcm-logger: the one Python
+reader of the project (rcs.log decodes on top of it; host/tools/analyze_run.py
+and the tests import this file directly, it needs nothing but the standard
+library).
 
 Each event is, big-endian:
     uint32 sync word 0xEDA1DA01, int64 event number, int64 timestamp (us),
