@@ -98,6 +98,7 @@ $(BENCH_PIN): host/bench/bench_pinocchio.cpp $(OBJ)/bench/host/src/robot_file.o 
 # Two jobs: the long Pinocchio compile overlaps ours (the machines have 2 cores).
 bench-puma-build: deps
 	@$(MAKE) --no-print-directory -j2 $(BENCH_RCS) $(BENCH_PIN)
+	@$(MAKE) --no-print-directory $(PY_STAMP)
 
 # The Puma part alone: `make -f Makefile -f host/bench/bench.mk bench-puma`.
 bench-puma: bench-puma-build

@@ -13,6 +13,10 @@ same run, after checking that all of them compute the same numbers, and the
 wall time of fdyn (the Puma collapsing under gravity from qz for 2 s, no
 friction) against the toolbox's fdyn, each at a stated final-state error
 against a fine fixed-step reference; written to out/bench/puma560.json.
+
+Then the same Puma from Python (python_puma560(), host/bench/bench_python.py
+in build/venv): the rcs package against roboticstoolbox-python and pin, per
+call and batched; written to out/bench/python.json.
 Figures on shared machines are noisy: they are reported (medians, and ratios
 against the peer measured in the same run), never asserted."""
 import argparse
@@ -372,6 +376,23 @@ def puma560(build, out):
     print(f"[bench] wrote {out_dir / 'puma560.json'}")
 
 
+def python_puma560(build, out):
+    """host/bench/bench_python.py in the venv that `make py` and bench.mk filled."""
+    vpy = Path(build) / "venv" / "bin" / "python"
+    print("[bench] Puma 560 dynamics from Python: rcs vs roboticstoolbox-python and pin ...", flush=True)
+    if not vpy.exists():
+        print(f"  MISSING: no venv at {vpy.parent.parent} (make py creates it)")
+        return
+    dest = Path(out) / "bench" / "python.json"
+    p = subprocess.run([str(vpy), str(Path(__file__).resolve().parents[1] / "bench/bench_python.py"), "--json",
+                        str(dest)], text=True, capture_output=True, timeout=1800)
+    print(p.stdout, end="")
+    if p.returncode != 0:
+        print(f"  FAILED: bench_python.py exited {p.returncode}: {p.stderr.strip().splitlines()[-1:]}")
+        return
+    print(f"[bench] wrote {dest}")
+
+
 def identification(build, out, duration_s=60.0):
     """Issue 6, acceptance 6: time rcs-ident on 60 s of 1 kHz Puma 560 log
     (a synthetic run with known truth: rcs-ident synth, 2^20-count encoders,
@@ -407,12 +428,14 @@ def main(argv=None):
     ap.add_argument("--build", default="build")
     ap.add_argument("--out", default="out")
     ap.add_argument("--duration", type=float, default=10.0, help="real-time run length in s (default 10)")
-    ap.add_argument("--only", choices=["arm2", "puma560", "ident"], help="run one part only")
+    ap.add_argument("--only", choices=["arm2", "puma560", "python", "ident"], help="run one part only")
     a = ap.parse_args(argv)
     if a.only in (None, "arm2"):
         realtime_arm2(a.build, a.out, a.duration)
     if a.only in (None, "puma560"):
         puma560(a.build, a.out)
+    if a.only in (None, "python"):
+        python_puma560(a.build, a.out)
     if a.only in (None, "ident"):
         identification(a.build, a.out)
 

@@ -35,37 +35,25 @@ def run_in_vm(tmp_path, payload="arm2_can_payload.sh", extra=()):
     return log
 
 
-# Decodes a `candump -L` log with cantools (test-only, in build/venv) and prints
-# the state and command frames in bus order as JSON.
-DECODE = r"""
-import json, sys, cantools
-db = cantools.database.load_file(sys.argv[1])
-out = {"state": [], "command": []}
-for line in open(sys.argv[2]):
-    _, _, frame = line.split()
-    if "##" in frame:
-        ident, rest = frame.split("##")
-        data = bytes.fromhex(rest[1:])
-    else:
-        ident, rest = frame.split("#")
-        data = bytes.fromhex(rest)
-    msg = db.get_message_by_frame_id(int(ident, 16))
-    v = msg.decode(data, decode_choices=False)
-    out["command" if "CMD" in msg.name else "state"].append(v)
-json.dump(out, sys.stdout)
-"""
-
-
-def venv_python():
-    venv = BUILD / "venv"
-    py = venv / "bin/python"
-    if not py.exists():
-        subprocess.run(["/usr/bin/python3", "-m", "venv", str(venv)], check=True, timeout=300)
-    if subprocess.run([str(py), "-c", "import cantools"], capture_output=True).returncode != 0:
-        r = subprocess.run([str(py), "-m", "pip", "install", "-q", "cantools==45.1.0"], capture_output=True, text=True,
-                           timeout=600)
-        assert r.returncode == 0, "cannot install cantools (test-only dependency): " + r.stderr[-2000:]
-    return py
+def candump_frames(dump, out):
+    """The state and command frames of a candump, in bus order, decoded with the
+    DBC by `rcs-log candump` (cantools; the rcs package in build/venv, make py)."""
+    import csv
+    rcs_log = BUILD / "venv/bin/rcs-log"
+    if not rcs_log.exists():
+        p = subprocess.run(["make", "--no-print-directory", "-C", str(ROOT), f"BUILD={BUILD}", "py"],
+                           capture_output=True, text=True, timeout=1800)
+        assert p.returncode == 0, "make py: " + p.stdout[-2000:] + p.stderr[-2000:]
+    r = subprocess.run([str(rcs_log), "candump", str(dump), "--dbc", str(ROOT / "firmware/can/rcs.dbc"),
+                        "--to", "csv", "-o", str(out)], capture_output=True, text=True, timeout=300)
+    assert r.returncode == 0, r.stderr[-2000:]
+    rows = {"state": [], "command": []}
+    for table in sorted(out.glob("*.csv")):
+        with open(table) as f:
+            for row in csv.DictReader(f):
+                v = {k: float(x) for k, x in row.items() if k not in ("time_s", "interface")}
+                rows["command" if "CMD" in table.stem else "state"].append(v)
+    return {k: sorted(v, key=lambda r: r["frame"]) for k, v in rows.items()}
 
 
 def test_pi_sat_over_vcan_matches_its_lcm_run(tmp_path):
@@ -88,10 +76,7 @@ def test_pi_sat_over_vcan_matches_its_lcm_run(tmp_path):
     # and is the torque ARM_TRUTH j+1 says was applied.
     dump = tmp_path / "candump.log"
     assert dump.exists(), "no candump log came back from the VM"
-    r = subprocess.run([str(venv_python()), "-c", DECODE, str(ROOT / "firmware/can/rcs.dbc"), str(dump)],
-                       capture_output=True, text=True, timeout=120)
-    assert r.returncode == 0, r.stderr[-2000:]
-    frames = json.loads(r.stdout)
+    frames = candump_frames(dump, tmp_path / "candump_csv")
     sys.path.insert(0, str(BUILD / "gen/py"))
     import lcmlog
     from rcs import arm_state_t

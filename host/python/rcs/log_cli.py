@@ -275,11 +275,12 @@ def cmd_candump(a):
         raise Failure(f"{a.candump}: no such candump file") from None
     except UnicodeDecodeError:
         raise Failure(f"{a.candump}: not a text candump -L file") from None
-    tables, unknown = {}, 0
+    tables, unknown, frame = {}, 0, 0
     for i, line in enumerate(lines, 1):
         if not line.strip():
             continue
         t, iface, ident, data = parse_candump_line(line, a.candump, i)
+        frame += 1
         try:
             m = db.get_message_by_frame_id(ident)
         except KeyError:
@@ -289,7 +290,8 @@ def cmd_candump(a):
             v = m.decode(data, decode_choices=False)
         except Exception as e:  # noqa: BLE001
             raise Failure(f"{a.candump}:{i}: frame 0x{ident:X} does not decode as {m.name}: {e}") from None
-        tables.setdefault(m.name, []).append({"time_s": t, "interface": iface, **v})
+        # frame: the frame's index in the file (bus order across the tables).
+        tables.setdefault(m.name, []).append({"frame": frame - 1, "time_s": t, "interface": iface, **v})
     if not tables:
         raise Failure(f"{a.candump}: no frame of {a.dbc} in it ({unknown} frames of other ids)")
     out = Path(a.out) if a.out else Path(a.candump).with_name(f"{Path(a.candump).stem}_{a.to}")
