@@ -5,7 +5,7 @@ Python, rcs vs roboticstoolbox-python and Pinocchio's bindings (pin), in one
 run, per call and batched, with their agreement.
 
 All three compute "motor inertia on (G^2 Jm), friction off":
-  rcs   rcs.load(host/robots/puma560.robot), friction=False
+  rcs   rcs.load(host/robots/puma560.robot).nofriction(coulomb=True, viscous=True)
   rtb   rtb.models.DH.Puma560().nofriction(coulomb=True, viscous=True) (the
         file was read off this model: bench_rtb.py checks the parameters)
   pin   a pin.Model built here from the robot file (standard DH as joints RZ
@@ -111,9 +111,9 @@ class Pin:
 def calls(lib, kind, robot):
     """{function: f(state)} for one library."""
     if kind == "rcs":
-        return {"rne": lambda s: robot.rne(s[0], s[1], s[2], friction=False),
+        return {"rne": lambda s: robot.rne(s[0], s[1], s[2]),
                 "inertia": lambda s: robot.inertia(s[0]),
-                "accel": lambda s: robot.accel(s[0], s[1], s[3], friction=False),
+                "accel": lambda s: robot.accel(s[0], s[1], s[3]),
                 "gravload": lambda s: robot.gravload(s[0]),
                 "fkine": lambda s: robot.fkine(s[0]),
                 "jacob0": lambda s: robot.jacob0(s[0])}
@@ -165,7 +165,7 @@ def main(argv=None):
     a = ap.parse_args(argv)
 
     import rcs
-    libs, missing = {"rcs": rcs.load(str(ROBOT))}, {}
+    libs, missing = {"rcs": rcs.load(str(ROBOT)).nofriction(coulomb=True, viscous=True)}, {}
     try:
         warnings.filterwarnings("ignore")
         import roboticstoolbox as rtb
@@ -210,8 +210,8 @@ def main(argv=None):
          rng.uniform(-20, 20, (N, n))]
     rows = [tuple(x[i] for x in B) for i in range(N)]
     r = libs["rcs"]
-    rcs_batch = {"rne": lambda: r.rne(B[0], B[1], B[2], friction=False), "inertia": lambda: r.inertia(B[0]),
-                 "accel": lambda: r.accel(B[0], B[1], B[3], friction=False), "gravload": lambda: r.gravload(B[0]),
+    rcs_batch = {"rne": lambda: r.rne(B[0], B[1], B[2]), "inertia": lambda: r.inertia(B[0]),
+                 "accel": lambda: r.accel(B[0], B[1], B[3]), "gravload": lambda: r.gravload(B[0]),
                  "fkine": lambda: r.fkine(B[0]), "jacob0": lambda: r.jacob0(B[0])}
     tb = {"rcs": {f: batched(rcs_batch[f], a.reps) / N for f in FUNCTIONS}}
     for k in ("pin", "rtb"):
@@ -221,8 +221,7 @@ def main(argv=None):
                      / (N if k == "pin" else N // 10) for f in FUNCTIONS}
     if "rtb" in libs:
         tb["rtb_rne_matrix"] = batched(lambda: libs["rtb"].rne(B[0], B[1], B[2]), 1) / N
-        chk = np.abs(libs["rtb"].rne(B[0][:50], B[1][:50], B[2][:50]) - r.rne(B[0][:50], B[1][:50], B[2][:50],
-                                                                              friction=False)).max()
+        chk = np.abs(libs["rtb"].rne(B[0][:50], B[1][:50], B[2][:50]) - r.rne(B[0][:50], B[1][:50], B[2][:50])).max()
         agree["rne(N x 6):rtb"] = {"abs": float(chk), "scaled": float(chk)}
 
     res = {"robot": str(ROBOT.relative_to(ROOT)), "versions": versions, "missing": missing, "states": a.states,

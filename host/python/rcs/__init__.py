@@ -61,6 +61,16 @@ class Trajectory(NamedTuple):
 class SerialLink(_core.SerialLink):
     """A serial-link manipulator (robot file model = serial_dh), toolbox-style DH."""
 
+    def __init__(self, path, strict_inertia: bool = False):
+        super().__init__(str(path), strict_inertia)
+        self._path, self._strict = str(path), strict_inertia
+
+    def nofriction(self, coulomb: bool = True, viscous: bool = False) -> "SerialLink":
+        """A copy without Coulomb (and, with viscous=True, viscous) friction, as the toolbox's nofriction()."""
+        r = SerialLink(self._path, self._strict)
+        r._zero_friction(coulomb, viscous)
+        return r
+
     def ikine(self, T, q0=None, tol: float = 1e-10, ilimit: int = 500, mask=None, joint_limits: bool = True,
               restarts: int = 0, seed: int = 1) -> IKSolution:
         """Numerical inverse kinematics by Levenberg-Marquardt (the toolbox's ikine_LM).

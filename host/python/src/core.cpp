@@ -5,7 +5,6 @@
 // batch. Bad shapes and NaN/inf raise ValueError naming the function and the
 // argument.
 #include <nanobind/nanobind.h>
-#include <nanobind/ndarray.h>
 #include <nanobind/stl/string.h>
 #include <nanobind/stl/vector.h>
 
@@ -29,25 +28,51 @@ using namespace nb::literals;
 
 namespace {
 
-using In = nb::ndarray<const double, nb::c_contig, nb::device::cpu>;
-using Out = nb::ndarray<nb::numpy, double>;
+// Arrays cross by the buffer protocol: a C-contiguous float64 buffer (numpy's
+// default) is read in place; anything else goes through
+// numpy.ascontiguousarray(x, dtype=float64) first. Results are numpy.empty
+// arrays filled through their buffer. (nanobind's ndarray caster costs several
+// microseconds per argument, more than an rne.)
+using Out = nb::object;
 
-// ---- arguments -----------------------------------------------------------------
+nb::handle numpy_fn(const char* name) {
+  // Looked up once and never released: they would outlive the interpreter at exit.
+  nb::object f = nb::module_::import_("numpy").attr(name);
+  return f.release();
+}
 
-// One argument: `tail` values per row, one row (batched = false) or `rows`.
+// One argument: `size` values per row, one row (batched = false) or `rows`.
 struct Arg {
-  In arr;
+  Py_buffer view{};
+  bool has_view = false;
+  nb::object keep;  // the converted array, when a conversion was needed
   const double* p = nullptr;
   size_t rows = 1, size = 0;
   bool batched = false;
+  Arg() = default;
+  Arg(const Arg&) = delete;
+  Arg& operator=(const Arg&) = delete;
+  Arg(Arg&& o) noexcept { *this = std::move(o); }
+  Arg& operator=(Arg&& o) noexcept {
+    release();
+    view = o.view, has_view = o.has_view, keep = std::move(o.keep), p = o.p, rows = o.rows, size = o.size,
+    batched = o.batched;
+    o.has_view = false;
+    return *this;
+  }
+  ~Arg() { release(); }
+  void release() {
+    if (has_view) PyBuffer_Release(&view);
+    has_view = false;
+  }
   const double* row(size_t i) const { return p + (batched ? i * size : 0); }
 };
 
 [[noreturn]] void bad(const char* fn, const std::string& why) { throw nb::value_error((std::string(fn) + ": " + why).c_str()); }
 
-std::string shape_str(const In& a) {
+std::string shape_str(const Py_buffer& v) {
   std::string s = "(";
-  for (size_t i = 0; i < a.ndim(); ++i) s += std::to_string(a.shape(i)) + (i + 1 < a.ndim() || a.ndim() == 1 ? "," : "");
+  for (int i = 0; i < v.ndim; ++i) s += std::to_string(v.shape[i]) + (i + 1 < v.ndim || v.ndim == 1 ? "," : "");
   return s + ")";
 }
 std::string tail_str(const std::vector<size_t>& tail) {
@@ -56,33 +81,52 @@ std::string tail_str(const std::vector<size_t>& tail) {
   return s;
 }
 
-// Converts h to a C-contiguous float64 array (lists, ints, non-contiguous views
-// through numpy) and checks its shape is tail or (N,) + tail, and its values.
+bool is_f64(const Py_buffer& v) {
+  const char* f = v.format;
+  if (v.itemsize != 8 || !f) return false;
+  if (*f == '<' || *f == '=' || *f == '@') ++f;
+  return f[0] == 'd' && f[1] == 0;
+}
+
+bool c_f64_view(PyObject* o, Py_buffer& v) {
+  if (!PyObject_CheckBuffer(o)) return false;
+  if (PyObject_GetBuffer(o, &v, PyBUF_C_CONTIGUOUS | PyBUF_FORMAT) != 0) {
+    PyErr_Clear();
+    return false;
+  }
+  if (is_f64(v)) return true;
+  PyBuffer_Release(&v);
+  return false;
+}
+
+// Reads h as shape tail or (N,) + tail and checks its values.
 Arg get_arg(nb::handle h, const std::vector<size_t>& tail, const char* fn, const char* name) {
   Arg a;
   if (h.is_none()) bad(fn, std::string(name) + " is required");
-  if (!nb::try_cast<In>(h, a.arr, true)) {
-    // Never destroyed: it would outlive the interpreter at exit.
-    static nb::object* asarray = new nb::object(nb::module_::import_("numpy").attr("ascontiguousarray"));
-    nb::object conv;
+  if (c_f64_view(h.ptr(), a.view)) {
+    a.has_view = true;
+  } else {
+    static nb::handle asarray = numpy_fn("ascontiguousarray");
     try {
-      conv = (*asarray)(h, "dtype"_a = "float64");
-    } catch (nb::python_error& e) {
+      a.keep = asarray(h, "dtype"_a = "float64");
+    } catch (nb::python_error&) {
       bad(fn, std::string(name) + " is not an array of numbers");
     }
-    if (!nb::try_cast<In>(conv, a.arr, true)) bad(fn, std::string(name) + " is not an array of numbers");
+    if (!c_f64_view(a.keep.ptr(), a.view)) bad(fn, std::string(name) + " is not an array of numbers");
+    a.has_view = true;
   }
-  const size_t nd = a.arr.ndim(), nt = tail.size();
+  const Py_buffer& v = a.view;
+  const size_t nd = static_cast<size_t>(v.ndim), nt = tail.size();
   bool ok = nd == nt || nd == nt + 1;
-  for (size_t i = 0; ok && i < nt; ++i) ok = a.arr.shape(nd - nt + i) == tail[i];
+  for (size_t i = 0; ok && i < nt; ++i) ok = static_cast<size_t>(v.shape[nd - nt + i]) == tail[i];
   if (!ok)
-    bad(fn, std::string(name) + " has shape " + shape_str(a.arr) + ", expected (" + tail_str(tail) + (nt == 1 ? "," : "") +
+    bad(fn, std::string(name) + " has shape " + shape_str(v) + ", expected (" + tail_str(tail) + (nt == 1 ? "," : "") +
                 ") or (N, " + tail_str(tail) + ")");
   a.batched = nd == nt + 1;
-  a.rows = a.batched ? a.arr.shape(0) : 1;
+  a.rows = a.batched ? static_cast<size_t>(v.shape[0]) : 1;
   a.size = 1;
   for (size_t t : tail) a.size *= t;
-  a.p = a.arr.data();
+  a.p = static_cast<const double*>(v.buf);
   const size_t total = a.rows * a.size;
   for (size_t i = 0; i < total; ++i)
     if (!std::isfinite(a.p[i]))
@@ -104,20 +148,27 @@ size_t batch_of(const char* fn, std::initializer_list<const Arg*> args) {
   return N;
 }
 
-// A new numpy array of shape (N,) + tail (or tail when N == 0), owning its data.
+// A new numpy array of shape (N,) + tail (or tail when N == 0).
 struct OutBuf {
   double* p;
   size_t size;
-  Out arr;
+  nb::object arr;
 };
 OutBuf new_out(size_t N, std::initializer_list<size_t> tail) {
-  size_t shape[4], nd = 0, size = 1, total;
-  if (N) shape[nd++] = N;
-  for (size_t t : tail) shape[nd++] = t, size *= t;
-  total = size * (N ? N : 1);
-  double* p = new double[total ? total : 1];
-  nb::capsule owner(p, [](void* q) noexcept { delete[] static_cast<double*>(q); });
-  return {p, size, Out(p, nd, shape, owner)};
+  static nb::handle empty = numpy_fn("empty");
+  PyObject* shape = PyTuple_New(static_cast<Py_ssize_t>(tail.size() + (N ? 1 : 0)));
+  Py_ssize_t k = 0;
+  size_t size = 1;
+  if (N) PyTuple_SET_ITEM(shape, k++, PyLong_FromSize_t(N));
+  for (size_t t : tail) PyTuple_SET_ITEM(shape, k++, PyLong_FromSize_t(t)), size *= t;
+  nb::object arr = nb::steal(PyObject_CallOneArg(empty.ptr(), shape));
+  Py_DECREF(shape);
+  if (!arr.is_valid()) throw nb::python_error();
+  Py_buffer v;
+  if (PyObject_GetBuffer(arr.ptr(), &v, PyBUF_WRITABLE | PyBUF_C_CONTIGUOUS) != 0) throw nb::python_error();
+  double* p = static_cast<double*>(v.buf);  // owned by arr
+  PyBuffer_Release(&v);
+  return {p, size, std::move(arr)};
 }
 
 template <class V>
@@ -333,8 +384,8 @@ Eigen::VectorXd as_vecx(nb::handle h, size_t n, const char* fn, const char* name
 }
 
 size_t length_of(nb::handle h, const char* fn, const char* name) {
-  static nb::object* asarray = new nb::object(nb::module_::import_("numpy").attr("asarray"));
-  nb::object arr = (*asarray)(h, "dtype"_a = "float64");
+  static nb::handle asarray = numpy_fn("asarray");
+  nb::object arr = asarray(h, "dtype"_a = "float64");
   const size_t nd = nb::cast<size_t>(arr.attr("ndim"));
   if (nd != 1) bad(fn, std::string(name) + " must be a vector");
   return nb::cast<size_t>(arr.attr("size"));
@@ -423,7 +474,7 @@ NB_MODULE(_core, m) {
       .def_prop_ro("qlim", [](const Robot& r) {
             OutBuf o = new_out(0, {2, r.n()});
             put_vec(o.p, r.model.qlim_min()), put_vec(o.p + r.n(), r.model.qlim_max());
-            return o.arr.cast();
+            return o.arr;
           }, "Joint limits, shape (2, n): row 0 the minimum, row 1 the maximum (rad or m).")
       .def_prop_ro("poses", [](const Robot& r) {
             nb::dict d;
@@ -456,6 +507,14 @@ NB_MODULE(_core, m) {
       .def("jacob0", &jacob0, "q"_a, "World-frame Jacobian, rows [v; omega]. Returns (6, n) or (N, 6, n).")
       .def("jacobe", &jacobe, "q"_a, "End-effector-frame Jacobian. Returns (6, n) or (N, 6, n).")
       .def("manipulability", &manipulability, "q"_a, "Yoshikawa's sqrt(det(J0 J0^T)). Returns a float or (N,).")
+      .def("_zero_friction", [](Robot& r, bool coulomb, bool viscous) {
+            for (int j = 0; j < r.model.n; ++j) {
+              rcs::Link& l = r.model.links[static_cast<size_t>(j)];
+              if (viscous) l.B = 0;
+              if (coulomb) l.Tc_pos = l.Tc_neg = 0;
+            }
+            rcs::finalize(r.model);
+          }, "coulomb"_a, "viscous"_a)
       .def("_ikine", &ikine, "T"_a, "q0"_a = nb::none(), "tol"_a = 1e-10, "ilimit"_a = 500, "mask"_a = nb::none(),
            "joint_limits"_a = true, "restarts"_a = 0, "seed"_a = 1u)
       .def("_fdyn", &fdyn, "T"_a, "q0"_a, "Q"_a = nb::none(), "qd0"_a = nb::none(), "solver"_a = "RK45", "dt"_a = 1e-3,
@@ -518,7 +577,7 @@ NB_MODULE(_core, m) {
             if (!rcs::ikine_tip(a.model, x, y, elbow_positive, &q)) return nb::none();
             OutBuf o = new_out(0, {2});
             put_vec(o.p, q);
-            return o.arr.cast();
+            return o.arr;
           }, "x"_a, "y"_a, "elbow_positive"_a = true, "Closed-form tip inverse kinematics: (2,) joint angles, or None out of reach.");
 
   nb::class_<XJoint>(m, "XJoint", "The under-actuated tendon-driven X-joint robot (model = xjoint robot file).")

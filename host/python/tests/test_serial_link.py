@@ -183,3 +183,13 @@ def test_stubs_and_docstrings():
         assert name in stub, name
     assert "Newton-Euler" in rcs.SerialLink.rne.__doc__
     assert "Levenberg-Marquardt" in inspect.getdoc(rcs.SerialLink.ikine)
+
+
+def test_nofriction(puma):
+    q, qd, qdd = puma.poses["qn"], np.full(6, 0.5), np.ones(6)
+    nf = puma.nofriction(coulomb=True, viscous=True)
+    np.testing.assert_array_equal(nf.rne(q, qd, qdd), puma.rne(q, qd, qdd, friction=False))
+    assert np.all(nf.friction(qd) == 0) and np.any(puma.friction(qd) != 0)
+    coulomb_only = puma.nofriction()  # the toolbox's default: Coulomb off, viscous kept
+    np.testing.assert_allclose(coulomb_only.friction(qd), puma.friction(qd) - puma.friction(np.full(6, 1e-300)),
+                               rtol=1e-12, atol=1e-12)
