@@ -34,12 +34,13 @@ DEB_PKGS := build-essential pkg-config liblcm-dev liblcm-bin libglib2.0-dev libe
             libgtest-dev libbenchmark-dev libceres-dev gcc-arm-none-eabi libnewlib-arm-none-eabi \
             python3 python3-numpy python3-matplotlib python3-pytest python3-venv can-utils \
             qemu-system-x86 busybox-static xz-utils iproute2 clang-14 libclang-rt-14-dev \
-            cmake ninja-build
+            cmake ninja-build default-jdk liblcm-java libjchart2d-java xvfb xdotool x11-apps
 
 ALL_TARGETS :=
 TEST_BINS   :=
 
 include lcmtypes/rules.mk
+include lcmtypes/spy.mk
 include firmware/rules.mk
 include firmware/can/rules.mk
 include host/rules.mk
