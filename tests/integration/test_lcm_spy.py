@@ -92,7 +92,7 @@ def test_lcm_spy_lists_the_runs_channels_with_their_types(tmp_path):
         assert found == len(list((ROOT / "lcmtypes").glob("*.lcm"))), f"lcm-spy found {found} types"
         result = {}
         run = threading.Thread(target=lambda: result.update(scenario.run(
-            tmp_path / "spy.lcmlog", scenario.ARM2_PAPER_FW + ["--controller", "smc_pi_sat", "--gain", "5"],
+            tmp_path / "spy.lcmlog", scenario.ARM2_PAPER_FW + ["--controller", "smc_pi_sat", "--gain", "feasible"],
             scenario.ARM2_PAPER_SIM, build=str(BUILD), duration_s=7.0, clock="realtime", url=url)))
         run.start()
         # While the run is in progress (7 s at 1 kHz): wait until lcm-spy lists

@@ -45,7 +45,7 @@ def rcs_log(*args):
 @pytest.fixture(scope="module")
 def run(tmp_path_factory):
     path = tmp_path_factory.mktemp("run") / "arm2.lcmlog"
-    r = scenario.run_arm2_paper(path, "smc_pi_sat", "5", build=str(BUILD), duration_s=0.5)
+    r = scenario.run_arm2_paper(path, "smc_pi_sat", "feasible", build=str(BUILD), duration_s=0.5)
     assert r["sim_rc"] == 0, r["sim_stderr"]
     return path
 
