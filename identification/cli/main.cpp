@@ -14,6 +14,7 @@
 
 #include "rcs/robot_file.hpp"
 #include "rcs/serial_link.hpp"
+#include "rcs_ident/consistent.hpp"
 #include "rcs_ident/excitation.hpp"
 #include "rcs_ident/identify.hpp"
 #include "rcs_ident/lcm_log.hpp"
@@ -22,6 +23,7 @@
 #include "rcs_ident/synth.hpp"
 
 using namespace rcs_ident;
+using Eigen::VectorXd;
 
 namespace {
 
@@ -51,6 +53,11 @@ const char kHelp[] =
     "  --stribeck-vel V          rad/s, adds a Stribeck term fs exp(-(qd/V)^2) tanh(qd/Vs) per joint\n"
     "  --loss none|huber|cauchy  robust loss (default none), --loss-scale S in noise sigmas (default 3)\n"
     "  --physical                bounds: masses, inertias, friction >= 0 (Tc- <= 0) where a parameter is one\n"
+    "  --consistent              (arms, mode base) fit the full link parameters, every link's pseudo-inertia\n"
+    "                            positive definite (log-Cholesky), regularized toward the robot file; reports\n"
+    "                            the base combinations as least squares does, and how many links each leaves\n"
+    "                            not physical\n"
+    "  --prior-weight G          weight of the robot-file prior of --consistent (default 0.1)\n"
     "  --out-robot FILE          the identified robot file (same format as the input)\n"
     "  --report PREFIX           writes PREFIX.txt and PREFIX.json (default: the text on stdout)\n"
     "  --quiet                   no progress on stderr\n"
@@ -140,8 +147,8 @@ int cmd_identify(int argc, char** argv) {
   const Args a = parse(argc, argv, 2,
                        {"--robot", "--log", "--validate", "--mode", "--state-channel", "--command-channel",
                         "--torque-source", "--cutoff-hz", "--decimate", "--reversal-guard", "--coulomb-vel-scale", "--stribeck-vel",
-                        "--loss", "--loss-scale", "--out-robot", "--report"},
-                       {"--physical", "--quiet"});
+                        "--loss", "--loss-scale", "--out-robot", "--report", "--prior-weight"},
+                       {"--physical", "--quiet", "--consistent"});
   const auto t0 = std::chrono::steady_clock::now();
   const bool quiet = a.has("--quiet");
   auto progress = [&](const std::string& s) {
@@ -186,6 +193,12 @@ int cmd_identify(int argc, char** argv) {
   if (!(so.loss_scale > 0)) throw UsageError("--loss-scale must be > 0");
   so.physical = a.has("--physical");
   so.progress = !quiet;
+  const bool consistent = a.has("--consistent");
+  double prior_weight = 0.1;
+  if (a.has("--prior-weight")) prior_weight = to_double("--prior-weight", a.get("--prior-weight"));
+  if (!(prior_weight > 0)) throw UsageError("--prior-weight must be > 0");
+  if (consistent && so.physical) throw UsageError("--consistent and --physical exclude each other (--consistent is the stronger)");
+  if (consistent && so.loss != "none") throw UsageError("--consistent fits the squared loss (--loss none)");
 
   std::string mode = a.get("--mode", m.kind() == ModelKind::Tendon ? "tendon" : "base");
   Parametrization par;
@@ -193,6 +206,7 @@ int cmd_identify(int argc, char** argv) {
   else if (mode == "payload") par = payload_parametrization(m);
   else if (mode == "tendon") par = tendon_parametrization(m);
   else throw UsageError("--mode " + mode + " does not fit robot " + m.robot() + " (base|payload for arms, tendon for xjoint)");
+  if (consistent && par.mode != "base") throw UsageError("--consistent is for --mode base of the arms");
   progress("model " + m.robot() + ", " + std::to_string(par.names.size()) + " parameters (" + mode + ")");
 
   const RunLog run = read_run_file(log_path, m.n(), ro);
@@ -206,8 +220,33 @@ int cmd_identify(int argc, char** argv) {
   const int D = fo.decimate > 0 ? fo.decimate : std::max(1, static_cast<int>(std::floor(1.0 / run.dt / (2 * fo.cutoff_hz))));
   const double read_s = seconds_since(t0);
   progress("filtered: " + std::to_string(s.t.size()) + " samples");
-  const Estimate e = identify(m, par, s, so);
-  progress("fit done: " + e.termination);
+  const Estimate e_ls = identify(m, par, s, so);
+  progress("fit done: " + e_ls.termination);
+  std::vector<std::string> notes;
+  ConsistentFit cf;
+  if (consistent) {
+    ConsistentOptions co;
+    co.prior_weight = prior_weight;
+    co.threads = so.threads;
+    cf = identify_consistent(m, par, s, e_ls, co);
+    progress("consistent fit done: " + cf.est.termination);
+    notes = cf.notes;
+    const VectorXd ev_ls = pseudo_inertia_min_eig(m, theta_of_base(m, par, e_ls.x));
+    const VectorXd ev_c = pseudo_inertia_min_eig(m, cf.theta);
+    std::string ls_bad, c_bad;
+    for (int j = 0; j < ev_ls.size(); ++j) {
+      if (!(ev_ls(j) > 0)) ls_bad += " " + std::to_string(j + 1);
+      if (!(ev_c(j) > 0)) c_bad += " " + std::to_string(j + 1);
+    }
+    notes.push_back("links not physical (pseudo-inertia not positive definite): least squares (the smallest change of "
+                    "the file giving its base parameters) " + std::to_string(count_nonphysical(m, theta_of_base(m, par, e_ls.x))) +
+                    (ls_bad.empty() ? "" : " (link" + ls_bad + ")") + ", consistent " +
+                    std::to_string(count_nonphysical(m, cf.theta)) + (c_bad.empty() ? "" : " (link" + c_bad + ")") +
+                    " of " + std::to_string(ev_ls.size()));
+    notes.push_back("--consistent: prior weight " + std::to_string(prior_weight) +
+                    "; base parameters are map * theta of the consistent fit, std of least squares scaled by the chi2 ratio");
+  }
+  const Estimate& e = consistent ? cf.est : e_ls;
 
   Validation v;
   RunLog vrun;
@@ -234,9 +273,10 @@ int cmd_identify(int argc, char** argv) {
   r.loss = so.loss;
   r.torque_source = ro.torque_source;
   r.read_s = read_s;
+  r.notes = notes;
   if (!e.covariance_ok) r.notes.push_back("ceres::Covariance failed: standard deviations unavailable");
   if (a.has("--out-robot")) {
-    const RobotFileUpdate u = robot_file_update(m, par, e.x);
+    const RobotFileUpdate u = robot_file_update(m, par, e.x, consistent ? &cf.theta : nullptr);
     r.notes.insert(r.notes.end(), u.notes.begin(), u.notes.end());
     const std::string text = rewrite_robot_file(read_text_file(robot_path), u,
                                                 "Identified by rcs-ident (mode " + mode + ") from " + log_path +

@@ -14,11 +14,9 @@ using Eigen::MatrixXd;
 using Eigen::VectorXd;
 
 namespace {
-
 constexpr double kInf = std::numeric_limits<double>::infinity();
+}  // namespace
 
-// Physical sign of a standard parameter name (0: free): masses, diagonal
-// inertias, motor inertia, viscous and Coulomb >= 0; the toolbox's Tc- <= 0.
 int physical_sign(const std::string& name) {
   auto starts = [&](const char* p) { return name.rfind(p, 0) == 0; };
   if (starts("fcn")) return -1;
@@ -28,6 +26,8 @@ int physical_sign(const std::string& name) {
     return 1;
   return 0;
 }
+
+namespace {
 
 void fill_bounds(Parametrization& p, const std::vector<bool>& bounded) {
   const int np = static_cast<int>(p.names.size());
@@ -139,9 +139,6 @@ Parametrization tendon_parametrization(const IdentModel& m) {
   return p;
 }
 
-namespace {
-
-// A = [Y_k Phi] stacked (rows n*k + j), b = tau - Y theta0 - known.
 void design(const IdentModel& m, const Parametrization& par, const Samples& s, MatrixXd* A, VectorXd* b) {
   const int n = m.n(), P = m.num_params();
   const long N = s.t.size();
@@ -157,6 +154,8 @@ void design(const IdentModel& m, const Parametrization& par, const Samples& s, M
     b->segment(i * n, n) = use.asDiagonal() * (s.tau.row(i).transpose() - Y * par.theta0 - m.known(q, qd, qdd));
   }
 }
+
+namespace {
 
 double cond(const MatrixXd& A) {
   Eigen::JacobiSVD<MatrixXd> svd(A);

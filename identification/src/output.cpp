@@ -56,7 +56,8 @@ int find(const std::vector<std::string>& names, const std::string& n) {
 
 }  // namespace
 
-RobotFileUpdate robot_file_update(const IdentModel& m, const Parametrization& p, const VectorXd& x) {
+RobotFileUpdate robot_file_update(const IdentModel& m, const Parametrization& p, const VectorXd& x,
+                                  const VectorXd* theta) {
   RobotFileUpdate u;
   auto val = [&](const std::string& name) {
     const int i = find(p.names, name);
@@ -96,7 +97,7 @@ RobotFileUpdate robot_file_update(const IdentModel& m, const Parametrization& p,
       // The masses are free (not identifiable): the file's, unless they make
       // an inertia about the COM negative; then the smallest that does not.
       const double l1 = a.l[0], ZZ1R = val("ZZ1R"), MX1R = val("MX1R"), ZZ2 = val("ZZ2"), MX2 = val("MX2");
-      double m1 = a.m[0], m2 = a.m[1];
+      double m1 = theta ? (*theta)(2) : a.m[0], m2 = theta ? (*theta)(5) : a.m[1];
       if (ZZ2 > 0 && ZZ2 - MX2 * MX2 / m2 < 0) {
         m2 = MX2 * MX2 / ZZ2;
         u.notes.push_back("mass_kg[1] raised from " + num(a.m[1]) + " to " + num(m2) + " (J2 >= 0)");
@@ -122,7 +123,7 @@ RobotFileUpdate robot_file_update(const IdentModel& m, const Parametrization& p,
     const int n = s.n;
     const MatrixXd& map = p.base.map;
     const VectorXd th0 = m.theta_file();
-    const VectorXd th = th0 + map.completeOrthogonalDecomposition().solve(x - map * th0);
+    const VectorXd th = theta ? *theta : VectorXd(th0 + map.completeOrthogonalDecomposition().solve(x - map * th0));
     std::vector<double> mass, com, inertia, jm, B, tcp, tcn;
     for (int j = 0; j < n; ++j) {
       const VectorXd ph = th.segment(10 * j, 10);

@@ -62,6 +62,14 @@ struct Estimate {
   std::string termination;
 };
 
+// The stacked rows of a fit: A = [Y_k Phi] (row n*k + j), b = tau - Y theta0 -
+// known, rows left out (Samples::use) zero.
+void design(const IdentModel& m, const Parametrization& par, const Samples& s, Eigen::MatrixXd* A, Eigen::VectorXd* b);
+
+// Physical sign of a standard parameter name (0: free): masses, diagonal
+// inertias, motor inertia, viscous and Coulomb >= 0; the toolbox's Tc- <= 0.
+int physical_sign(const std::string& name);
+
 Estimate identify(const IdentModel& m, const Parametrization& par, const Samples& s, const SolveOptions& opt = {});
 
 struct Validation {

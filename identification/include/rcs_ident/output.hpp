@@ -30,7 +30,10 @@ struct RobotFileUpdate {
 //    identified base parameters, then m, COM, I about the COM, Jm = Ia / G^2
 //    and the friction motor side (B = fv / G^2, Tc = fc / |G|);
 //  tendon: spring_stiffness_n_m, pivot_viscous_nm_s_rad.
-RobotFileUpdate robot_file_update(const IdentModel& m, const Parametrization& p, const Eigen::VectorXd& x);
+// `theta` (optional, base mode): the full standard parameters of the fit
+// (--consistent) written instead of the smallest change (arm2: its masses).
+RobotFileUpdate robot_file_update(const IdentModel& m, const Parametrization& p, const Eigen::VectorXd& x,
+                                  const Eigen::VectorXd* theta = nullptr);
 
 // Replaces `key = value` lines (keeps a trailing comment), appends missing keys.
 std::string rewrite_robot_file(const std::string& text, const RobotFileUpdate& u, const std::string& header);
