@@ -19,6 +19,7 @@
 #include "rcs_ident/identify.hpp"
 #include "rcs_ident/lcm_log.hpp"
 #include "rcs_ident/output.hpp"
+#include "rcs_ident/screen.hpp"
 #include "rcs_ident/signals.hpp"
 #include "rcs_ident/synth.hpp"
 
@@ -61,6 +62,9 @@ const char kHelp[] =
     "  --out-robot FILE          the identified robot file (same format as the input)\n"
     "  --report PREFIX           writes PREFIX.txt and PREFIX.json (default: the text on stdout)\n"
     "  --quiet                   no progress on stderr\n"
+    "  Bad data: the states from a controller fault on (CTRL_STATUS) and those within 0.1 s of a torque at\n"
+    "  99.5 % of tau_max_nm are cut (stated in the report); a run saturated more than half the time, too\n"
+    "  short, or not determining the parameters asked (without --consistent) is refused with the reason.\n"
     "\n"
     "excite: a periodic Fourier-series excitation (Swevers) minimizing the condition number of the base\n"
     "regressor within q_min_rad/q_max_rad (minus --margin of the range), qd_max_rad_s and --qdd-max;\n"
@@ -198,6 +202,7 @@ int cmd_identify(int argc, char** argv) {
   if (a.has("--prior-weight")) prior_weight = to_double("--prior-weight", a.get("--prior-weight"));
   if (!(prior_weight > 0)) throw UsageError("--prior-weight must be > 0");
   if (consistent && so.physical) throw UsageError("--consistent and --physical exclude each other (--consistent is the stronger)");
+  so.allow_undetermined = consistent;
   if (consistent && so.loss != "none") throw UsageError("--consistent fits the squared loss (--loss none)");
 
   std::string mode = a.get("--mode", m.kind() == ModelKind::Tendon ? "tendon" : "base");
@@ -209,8 +214,15 @@ int cmd_identify(int argc, char** argv) {
   if (consistent && par.mode != "base") throw UsageError("--consistent is for --mode base of the arms");
   progress("model " + m.robot() + ", " + std::to_string(par.names.size()) + " parameters (" + mode + ")");
 
-  const RunLog run = read_run_file(log_path, m.n(), ro);
+  RunLog run;
+  ScreenResult screen;
+  {
+    const std::vector<uint8_t> bytes = read_file_bytes(log_path);
+    run = read_run(bytes.data(), bytes.size(), log_path, m.n(), ro);
+    screen = screen_run(&run, m, bytes.data(), bytes.size());
+  }
   progress("read " + std::to_string(run.states) + " states, " + std::to_string(run.gaps.size()) + " gaps");
+  for (const std::string& c : screen.cuts) progress("cut: " + c);
   for (const Gap& g : run.gaps)
     if (!quiet)
       std::fprintf(stderr, "rcs-ident: %s: gap in %s: seq %lld -> %lld (t %.4f -> %.4f s), segments fitted apart\n",
@@ -223,6 +235,7 @@ int cmd_identify(int argc, char** argv) {
   const Estimate e_ls = identify(m, par, s, so);
   progress("fit done: " + e_ls.termination);
   std::vector<std::string> notes;
+  for (const std::string& c : screen.cuts) notes.push_back("cut: " + c);
   ConsistentFit cf;
   if (consistent) {
     ConsistentOptions co;
@@ -230,7 +243,10 @@ int cmd_identify(int argc, char** argv) {
     co.threads = so.threads;
     cf = identify_consistent(m, par, s, e_ls, co);
     progress("consistent fit done: " + cf.est.termination);
-    notes = cf.notes;
+    notes.insert(notes.end(), cf.notes.begin(), cf.notes.end());
+    if (!(e_ls.cond_scaled < 1e8))
+      notes.push_back("the run does not determine every base parameter (scaled condition number " +
+                      std::to_string(e_ls.cond_scaled) + "): the prior decides the directions it misses");
     const VectorXd ev_ls = pseudo_inertia_min_eig(m, theta_of_base(m, par, e_ls.x));
     const VectorXd ev_c = pseudo_inertia_min_eig(m, cf.theta);
     std::string ls_bad, c_bad;
@@ -253,7 +269,10 @@ int cmd_identify(int argc, char** argv) {
   Samples vs;
   const bool have_val = a.has("--validate");
   if (have_val) {
-    vrun = read_run_file(a.get("--validate"), m.n(), ro);
+    const std::vector<uint8_t> bytes = read_file_bytes(a.get("--validate"));
+    vrun = read_run(bytes.data(), bytes.size(), a.get("--validate"), m.n(), ro);
+    for (const std::string& c : screen_run(&vrun, m, bytes.data(), bytes.size()).cuts)
+      notes.push_back("validation log: " + c);
     vs = process_run(vrun, fo);
     v = validate(m, par, e.x, vs);
     progress("validated on " + a.get("--validate"));

@@ -15,6 +15,8 @@ using Eigen::VectorXd;
 
 namespace {
 constexpr double kInf = std::numeric_limits<double>::infinity();
+// Above it the regressor is numerically rank deficient for the parameters asked.
+constexpr double kMaxCondScaled = 1e8;
 }  // namespace
 
 int physical_sign(const std::string& name) {
@@ -200,6 +202,19 @@ Estimate identify(const IdentModel& m, const Parametrization& par, const Samples
     for (int j = 0; j < n; ++j) e.sigma(j) = std::max(e.sigma(j), std::max(floor, 1e-12));
   }
   VectorXd w = e.sigma.cwiseInverse();
+  {
+    const MatrixXd Aw = w.replicate(N, 1).asDiagonal() * A;
+    e.cond = cond(Aw);
+    e.cond_scaled = cond(Aw * Aw.colwise().norm().cwiseMax(1e-300).cwiseInverse().asDiagonal());
+  }
+  if (!(e.cond_scaled < kMaxCondScaled) && !opt.allow_undetermined) {
+    char msg[300];
+    std::snprintf(msg, sizeof msg,
+                  "refused: the run does not determine the %d parameters asked (scaled condition number %.3g > %.0e): "
+                  "a longer or richer run, --mode payload, or --consistent",
+                  p, e.cond_scaled, kMaxCondScaled);
+    throw std::runtime_error(msg);
+  }
   // 2. Ceres, whitened residuals.
   ceres::Problem::Options po;
   po.loss_function_ownership = ceres::DO_NOT_TAKE_OWNERSHIP;  // one loss shared by every block
@@ -270,9 +285,6 @@ Estimate identify(const IdentModel& m, const Parametrization& par, const Samples
   e.cov = scale.cwiseInverse().asDiagonal() * Cu * scale.cwiseInverse().asDiagonal() * e.chi2_reduced;
   e.stddev = e.cov.diagonal().cwiseMax(0).cwiseSqrt();
   if (!e.covariance_ok) e.stddev.setConstant(std::numeric_limits<double>::quiet_NaN());
-  const MatrixXd Aw = w.replicate(N, 1).asDiagonal() * A;
-  e.cond = cond(Aw);
-  e.cond_scaled = cond(Aw * Aw.colwise().norm().cwiseInverse().asDiagonal());
   e.solve_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   return e;
 }

@@ -45,6 +45,7 @@ struct SolveOptions {
   double loss_scale = 3.0;    // in units of sigma_j
   bool physical = false;
   bool progress = false;      // Ceres iterations on stderr
+  bool allow_undetermined = false;  // fit even if the run does not determine every parameter (--consistent)
   int threads = 2;
 };
 
