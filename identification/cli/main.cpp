@@ -2,6 +2,8 @@
 // of a run (issue 6). Subcommands: identify, excite, synth; see kHelp.
 // Exit codes: 0 done, 1 bad input (log, robot file, excitation) or a failed
 // fit, 2 bad command line.
+#include <unistd.h>
+
 #include <chrono>
 #include <cerrno>
 #include <cmath>
@@ -19,6 +21,7 @@
 #include "rcs_ident/identify.hpp"
 #include "rcs_ident/lcm_log.hpp"
 #include "rcs_ident/output.hpp"
+#include "rcs_ident/replay.hpp"
 #include "rcs_ident/screen.hpp"
 #include "rcs_ident/signals.hpp"
 #include "rcs_ident/synth.hpp"
@@ -30,6 +33,7 @@ namespace {
 
 const char kHelp[] =
     "usage: rcs-ident identify --robot FILE --log LOG [options]\n"
+    "       rcs-ident validate --log LOG --robot FILE --plants NAME=FILE,.. --duration S [options]\n"
     "       rcs-ident excite --robot FILE --harmonics H --base-frequency-hz F --out FILE.exc [options]\n"
     "       rcs-ident synth --robot FILE --excitation FILE.exc --out LOG [options]\n"
     "Identifies a robot's friction and inertial parameters from an LCM log (lcm-logger format) of a run\n"
@@ -65,6 +69,14 @@ const char kHelp[] =
     "  Bad data: the states from a controller fault on (CTRL_STATUS) and those within 0.1 s of a torque at\n"
     "  99.5 % of tau_max_nm are cut (stated in the report); a run saturated more than half the time, too\n"
     "  short, or not determining the parameters asked (without --consistent) is refused with the reason.\n"
+    "\n"
+    "validate: replays a held-out run (lockstep, the same firmware, controller and trajectory) against\n"
+    "rcs-sim built from each plant file, compares q and tau (ARM_TRUTH, by seq) with the log: RMS and max per\n"
+    "joint, per plant (e.g. true, identified and nominal files):\n"
+    "  --log LOG --robot FILE (the firmware's) --plants NAME=FILE[,NAME=FILE..] --duration S\n"
+    "  --fw-args 'ARGS' (the held-out run's rcs-fw options) --sim-args 'ARGS' (its sensor options, another\n"
+    "  --seed) --bin DIR (default: rcs-ident's own) --keep-logs DIR (default: a temporary one) --report PREFIX\n"
+    "  (PREFIX.txt, PREFIX.json; plot: identification/plot_replay.py PREFIX.json OUT.png)\n"
     "\n"
     "excite: a periodic Fourier-series excitation (Swevers) minimizing the condition number of the base\n"
     "regressor within q_min_rad/q_max_rad (minus --margin of the range), qd_max_rad_s and --qdd-max;\n"
@@ -393,6 +405,120 @@ int cmd_synth(int argc, char** argv) {
   return 0;
 }
 
+std::vector<std::string> split(const std::string& s, char sep) {
+  std::vector<std::string> out;
+  std::string cur;
+  for (char c : s) {
+    if (c == sep || (sep == ' ' && (c == '\t' || c == '\n'))) {
+      if (!cur.empty()) out.push_back(cur);
+      cur.clear();
+    } else {
+      cur += c;
+    }
+  }
+  if (!cur.empty()) out.push_back(cur);
+  return out;
+}
+
+std::string self_dir() {
+  char buf[4096];
+  const ssize_t k = readlink("/proc/self/exe", buf, sizeof buf - 1);
+  if (k <= 0) return ".";
+  std::string p(buf, static_cast<std::size_t>(k));
+  return p.substr(0, p.rfind('/'));
+}
+
+int cmd_validate(int argc, char** argv) {
+  const Args a = parse(argc, argv, 2,
+                       {"--log", "--robot", "--plants", "--duration", "--fw-args", "--sim-args", "--bin", "--keep-logs",
+                        "--report"},
+                       {"--quiet"});
+  ReplayOptions o;
+  o.bin_dir = a.get("--bin", self_dir());
+  o.fw_robot = a.need("--robot");
+  o.fw_args = split(a.get("--fw-args"), ' ');
+  o.sim_args = split(a.get("--sim-args"), ' ');
+  o.duration_s = to_double("--duration", a.need("--duration"));
+  if (!(o.duration_s > 0 && o.duration_s <= 3600)) throw UsageError("--duration must be in (0, 3600]");
+  const std::string log = a.need("--log");
+  std::vector<std::pair<std::string, std::string>> plants;
+  for (const std::string& item : split(a.need("--plants"), ',')) {
+    const std::size_t eq = item.find('=');
+    if (eq == std::string::npos || eq == 0 || eq + 1 == item.size())
+      throw UsageError("--plants: '" + item + "' is not NAME=FILE");
+    plants.emplace_back(item.substr(0, eq), item.substr(eq + 1));
+  }
+  const IdentModel m = IdentModel::load(o.fw_robot);
+  if (m.kind() == ModelKind::Tendon) throw UsageError("validate compares arm states (ARM_TRUTH): not the tendon robot");
+  std::string dir = a.get("--keep-logs");
+  if (dir.empty()) {
+    char tmpl[] = "/tmp/rcs-ident-validate-XXXXXX";
+    if (!mkdtemp(tmpl)) throw std::runtime_error("cannot make a temporary directory");
+    dir = tmpl;
+  }
+  std::vector<ReplayComparison> res;
+  for (const auto& pl : plants) {
+    IdentModel::load(pl.second);  // a clear error before any run
+    o.plant_robot = pl.second;
+    o.log_path = dir + "/replay_" + pl.first + ".lcmlog";
+    if (!a.has("--quiet")) std::fprintf(stderr, "rcs-ident: replay against %s (%s)\n", pl.first.c_str(), pl.second.c_str());
+    replay(o);
+    res.push_back(compare_runs(log, o.log_path, m.n()));
+  }
+  std::string txt = "rcs-ident validate: " + log + " replayed in lockstep (rcs-fw --robot " + o.fw_robot + " " +
+                    a.get("--fw-args") + "; rcs-sim " + a.get("--sim-args") + ")\n";
+  char b[400];
+  std::snprintf(b, sizeof b, "%-12s %5s %13s %13s %13s %13s\n", "plant", "joint", "q RMS (rad)", "q max (rad)",
+                "tau RMS (Nm)", "tau max (Nm)");
+  txt += b;
+  std::string js = "{\n  \"log\": \"" + log + "\",\n  \"plants\": [\n";
+  auto vec = [](const Eigen::VectorXd& v) {
+    std::string s = "[";
+    char c[40];
+    for (int i = 0; i < v.size(); ++i) {
+      std::snprintf(c, sizeof c, "%s%.9g", i ? ", " : "", v(i));
+      s += c;
+    }
+    return s + "]";
+  };
+  for (std::size_t k = 0; k < plants.size(); ++k) {
+    const ReplayComparison& c = res[k];
+    for (int j = 0; j < m.n(); ++j) {
+      std::snprintf(b, sizeof b, "%-12s %5d %13.4g %13.4g %13.4g %13.4g\n", plants[k].first.c_str(), j + 1, c.q_rms(j),
+                    c.q_max(j), c.tau_rms(j), c.tau_max(j));
+      txt += b;
+    }
+    // Series every 10th matched sample for the plot.
+    std::string series;
+    for (int j = 0; j < m.n(); ++j) {
+      const long N = c.t.size(), K = (N + 9) / 10;
+      Eigen::VectorXd tt(K), qr(K), qq(K), tr(K), tq(K);
+      for (long i = 0; i < K; ++i) {
+        tt(i) = c.t(10 * i);
+        qr(i) = c.q_ref(10 * i, j);
+        qq(i) = c.q(10 * i, j);
+        tr(i) = c.tau_ref(10 * i, j);
+        tq(i) = c.tau(10 * i, j);
+      }
+      if (j == 0) series += "\"t_s\": " + vec(tt);
+      series += ", \"q_log_" + std::to_string(j + 1) + "\": " + vec(qr) + ", \"q_replay_" + std::to_string(j + 1) +
+                "\": " + vec(qq) + ", \"tau_log_" + std::to_string(j + 1) + "\": " + vec(tr) + ", \"tau_replay_" +
+                std::to_string(j + 1) + "\": " + vec(tq);
+    }
+    js += "    {\"name\": \"" + plants[k].first + "\", \"robot\": \"" + plants[k].second +
+          "\", \"matched\": " + std::to_string(c.matched) + ", \"q_rms_rad\": " + vec(c.q_rms) +
+          ", \"q_max_rad\": " + vec(c.q_max) + ", \"tau_rms_nm\": " + vec(c.tau_rms) + ", \"tau_max_nm\": " +
+          vec(c.tau_max) + ",\n     " + series + "}" + (k + 1 < plants.size() ? ",\n" : "\n");
+  }
+  js += "  ]\n}\n";
+  if (a.has("--report")) {
+    write_text_file(a.get("--report") + ".txt", txt);
+    write_text_file(a.get("--report") + ".json", js);
+  }
+  std::fputs(txt.c_str(), stdout);
+  return 0;
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -410,8 +536,9 @@ int main(int argc, char** argv) {
     if (sub == "identify") return cmd_identify(argc, argv);
     if (sub == "excite") return cmd_excite(argc, argv);
     if (sub == "synth") return cmd_synth(argc, argv);
-    throw UsageError(sub.empty() ? "a subcommand is required (identify, excite, synth)"
-                                 : "unknown subcommand '" + sub + "' (identify, excite, synth)");
+    if (sub == "validate") return cmd_validate(argc, argv);
+    throw UsageError(sub.empty() ? "a subcommand is required (identify, validate, excite, synth)"
+                                 : "unknown subcommand '" + sub + "' (identify, validate, excite, synth)");
   } catch (const UsageError& e) {
     std::fprintf(stderr, "rcs-ident: %s\n(rcs-ident --help for usage)\n", e.what());
     return 2;
