@@ -27,6 +27,61 @@ static int count_of(fw_pf *pf, const char *key, int lo, int hi, int *out, char *
     return 0;
 }
 
+/* kind = sweep (fw_traj.h): num_sweeps = K, ramp_s, dwell_s, q0 = [N],
+ * sweep_joint = [K] (1-based), sweep_vel_rad_s = [K], sweep_cruise_s = [K].
+ * Refused: positions outside [q_min, q_max] at a sweep's end (each sweep is
+ * monotonic) or speeds above qd_max. */
+static int load_sweep(fw_pf *pf, const char *path, const fw_model *m, int n, fw_traj *tr, char *err, size_t errlen)
+{
+    static double joint[FW_PF_MAX_VALUES];
+    fw_traj_sweep *w = &tr->sweep;
+    int K = 0;
+    if (count_of(pf, "num_sweeps", 1, FW_TRAJ_MAX_SWEEPS, &K, err, errlen) ||
+        fw_pf_number(pf, "ramp_s", &w->ramp_s, err, errlen) || fw_pf_number(pf, "dwell_s", &w->dwell_s, err, errlen) ||
+        fw_pf_vector(pf, "q0", n, tr->q0_rad, err, errlen) || fw_pf_vector(pf, "sweep_joint", K, joint, err, errlen) ||
+        fw_pf_vector(pf, "sweep_vel_rad_s", K, w->vel_rad_s, err, errlen) ||
+        fw_pf_vector(pf, "sweep_cruise_s", K, w->cruise_s, err, errlen) || fw_pf_check_all_used(pf, err, errlen))
+        return -1;
+    tr->shape = FW_TRAJ_SWEEP;
+    tr->n = n;
+    w->count = K;
+    for (int k = 0; k < K; ++k) {
+        if (joint[k] != floor(joint[k]) || joint[k] < 1 || joint[k] > n) {
+            snprintf(err, errlen, "%s: sweep_joint[%d] = %g must be a joint number in [1, %d]", path, k, joint[k], n);
+            return -1;
+        }
+        w->joint[k] = (int)joint[k] - 1;
+    }
+    if (fw_traj_sweep_setup(tr)) {
+        snprintf(err, errlen, "%s: ramp_s must be > 0, dwell_s and sweep_cruise_s >= 0", path);
+        return -1;
+    }
+    /* For rcs-fw's summary line: one "period" of the whole sweep. */
+    tr->fourier.cycles = 1;
+    tr->fourier.wf_rad_s = 2.0 * 3.14159265358979323846 / tr->tf_s;
+    double t = 0.0;
+    for (int k = 0; k <= K; ++k) {
+        fw_setpoint sp;
+        fw_traj_eval(tr, k == K ? tr->tf_s + 1.0 : t, &sp);
+        for (int j = 0; j < n; ++j)
+            if (sp.q_rad[j] < m->q_min_rad[j] || sp.q_rad[j] > m->q_max_rad[j]) {
+                snprintf(err, errlen, "%s: joint %d reaches q = %g rad at t = %.3f s, outside [%g, %g] of %s", path,
+                         j + 1, sp.q_rad[j], t, m->q_min_rad[j], m->q_max_rad[j], m->name);
+                return -1;
+            }
+        if (k < K) {
+            const int j = w->joint[k];
+            if (m->qd_max_rad_s[j] > 0.0 && fabs(w->vel_rad_s[k]) > m->qd_max_rad_s[j]) {
+                snprintf(err, errlen, "%s: sweep %d: |qd| = %g rad/s above qd_max %g of joint %d", path, k + 1,
+                         fabs(w->vel_rad_s[k]), m->qd_max_rad_s[j], j + 1);
+                return -1;
+            }
+            t += 2.0 * w->ramp_s + w->cruise_s[k] + w->dwell_s;
+        }
+    }
+    return 0;
+}
+
 int fw_excitation_load(const char *path, const fw_model *m, int cycles, fw_traj *tr, int *is_tension, char *err,
                        size_t errlen)
 {
@@ -40,8 +95,17 @@ int fw_excitation_load(const char *path, const fw_model *m, int cycles, fw_traj 
         fw_pf_string(pf, "robot", robot, sizeof robot, err, errlen))
         return -1;
     const int tension = !strcmp(kind, "tension");
+    if (!strcmp(kind, "sweep")) {
+        if (strcmp(robot, m->name) || m->kind == FW_ROBOT_XJOINT) {
+            snprintf(err, errlen, "%s: a sweep for robot %s does not fit %s (sweeps are for arms)", path, robot, m->name);
+            return -1;
+        }
+        *is_tension = 0;
+        if (count_of(pf, "num_joints", m->n, m->n, &n, err, errlen)) return -1;
+        return load_sweep(pf, path, m, n, tr, err, errlen);
+    }
     if (!tension && strcmp(kind, "joint")) {
-        snprintf(err, errlen, "%s: kind = %s: expected joint or tension", path, kind);
+        snprintf(err, errlen, "%s: kind = %s: expected joint, tension or sweep", path, kind);
         return -1;
     }
     if (strcmp(robot, m->name)) {

@@ -7,7 +7,8 @@
  * Refused: another robot, wrong counts, H > FW_TRAJ_MAX_HARMONICS, unknown
  * keys, a start not at rest (qd(0), qdd(0) != 0), and for joints positions
  * outside [q_min, q_max] or speeds above qd_max anywhere on the period
- * (sampled). Init time only; static storage. */
+ * (sampled). kind = sweep: joint-by-joint constant-velocity sweeps
+ * (fw_traj.h; keys in excitation_load.c). Init time only; static storage. */
 #ifndef FW_EXCITATION_LOAD_H
 #define FW_EXCITATION_LOAD_H
 

@@ -91,10 +91,84 @@ static void fourier(const fw_traj *tr, double t_s, fw_setpoint *sp)
     }
 }
 
+static double sweep_duration(const fw_traj_sweep *w, int k)
+{
+    return 2.0 * w->ramp_s + w->cruise_s[k] + w->dwell_s;
+}
+
+int fw_traj_sweep_setup(fw_traj *tr)
+{
+    fw_traj_sweep *w = &tr->sweep;
+    if (w->count < 1 || w->count > FW_TRAJ_MAX_SWEEPS || !(w->ramp_s > 0.0) || !(w->dwell_s >= 0.0) ||
+        !isfinite(w->ramp_s) || !isfinite(w->dwell_s))
+        return -1;
+    double T = 0.0;
+    for (int k = 0; k < w->count; ++k) {
+        if (w->joint[k] < 0 || w->joint[k] >= tr->n || !(w->cruise_s[k] >= 0.0) || !isfinite(w->cruise_s[k]) ||
+            !isfinite(w->vel_rad_s[k]))
+            return -1;
+        T += sweep_duration(w, k);
+    }
+    tr->tf_s = T;
+    return 0;
+}
+
+/* Position offset, velocity and acceleration of one sweep tau s after its start. */
+static void sweep_profile(const fw_traj_sweep *w, int k, double tau, double *dq, double *qd, double *qdd)
+{
+    const double v = w->vel_rad_s[k], Tr = w->ramp_s, Tc = w->cruise_s[k];
+    *qd = 0.0;
+    *qdd = 0.0;
+    if (tau <= 0.0) {
+        *dq = 0.0;
+    } else if (tau < Tr) {
+        const double x = tau / Tr;
+        *dq = v * Tr * x * x * x * (1.0 - 0.5 * x);
+        *qd = v * x * x * (3.0 - 2.0 * x);
+        *qdd = v * 6.0 * x * (1.0 - x) / Tr;
+    } else if (tau < Tr + Tc) {
+        *dq = v * (0.5 * Tr + (tau - Tr));
+        *qd = v;
+    } else if (tau < 2.0 * Tr + Tc) {
+        const double x = (tau - Tr - Tc) / Tr;
+        *dq = v * (0.5 * Tr + Tc + Tr * x * (1.0 - x * x + 0.5 * x * x * x));
+        *qd = v * (1.0 - x * x * (3.0 - 2.0 * x));
+        *qdd = -v * 6.0 * x * (1.0 - x) / Tr;
+    } else {
+        *dq = v * (Tr + Tc);
+    }
+}
+
+static void sweep(const fw_traj *tr, double t_s, fw_setpoint *sp)
+{
+    const fw_traj_sweep *w = &tr->sweep;
+    const int count = w->count < FW_TRAJ_MAX_SWEEPS ? w->count : FW_TRAJ_MAX_SWEEPS;
+    for (int j = 0; j < tr->n; ++j) {
+        sp->q_rad[j] = tr->q0_rad[j];
+        sp->qd_rad_s[j] = 0.0;
+        sp->qdd_rad_s2[j] = 0.0;
+    }
+    if (!(t_s > 0.0)) return;                            /* also a NaN time: at rest at q0 */
+    double t0 = 0.0;
+    for (int k = 0; k < count; ++k) {
+        double dq = 0.0, qd = 0.0, qdd = 0.0;
+        const int j = w->joint[k];
+        if (j < 0 || j >= tr->n) continue;
+        sweep_profile(w, k, t_s - t0, &dq, &qd, &qdd);
+        sp->q_rad[j] += dq;
+        if (t_s > t0 && t_s < t0 + sweep_duration(w, k)) {
+            sp->qd_rad_s[j] = qd;
+            sp->qdd_rad_s2[j] = qdd;
+        }
+        t0 += sweep_duration(w, k);
+    }
+}
+
 void fw_traj_eval(const fw_traj *tr, double t_s, fw_setpoint *sp)
 {
     sp->t_s = t_s;
     if (tr->shape == FW_TRAJ_QUINTIC) quintic(tr, t_s, sp);
     else if (tr->shape == FW_TRAJ_FOURIER) fourier(tr, t_s, sp);
+    else if (tr->shape == FW_TRAJ_SWEEP) sweep(tr, t_s, sp);
     else cubic(tr, t_s, sp);
 }

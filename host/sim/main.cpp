@@ -94,6 +94,8 @@ const char kHelp[] =
     "  --viscous A,B             arm2: joint viscous friction, N m s/rad (default: robot file's)\n"
     "  --coulomb A,B             arm2: Coulomb friction, N m, smoothed by tanh(qd / the file's\n"
     "                            coulomb_vel_scale_rad_s) (default: robot file's)\n"
+    "  --stribeck FS1,FS2 --stribeck-vel V1,V2   arm2: Stribeck friction, static F_s (N m) and velocity\n"
+    "                            v_str (rad/s): (F_c + (F_s - F_c) exp(-(qd/v_str)^2)) tanh(qd/v_s) + f_v qd\n"
     "  --spring-stiffness K      tendon robot: spring stiffness, N/m (default: robot file's)\n"
     "  --pivot-viscous FV        tendon robot: pivot viscous friction, N m s/rad (default: robot file's)\n"
     "Fault injection on the state channel to the firmware (LCM or CAN; ARM_TRUTH stays complete\n"
@@ -204,6 +206,8 @@ bool parse_sensor_option(const std::string& opt, const std::string& val, Options
       if (v < 0) throw UsageError("--tau-noise-nm values must be >= 0");
   } else if (opt == "--seed") {
     o->sensor.seed = static_cast<unsigned long long>(parse_long(opt, val, 0, 0x7fffffffffffffffL));
+  } else if (opt == "--stribeck" || opt == "--stribeck-vel") {
+    (opt == "--stribeck" ? o->plant.stribeck_static : o->plant.stribeck_vel) = parse_list(opt, val);
   } else if (opt == "--viscous" || opt == "--coulomb") {
     std::vector<double> v = parse_list(opt, val);
     for (double x : v)
@@ -319,6 +323,7 @@ bool parse_args(int argc, char** argv, Options* o) {
                                              "--encoder-counts", "--q-noise-rad", "--qd-noise-rad-s",
                                              "--tau-noise-nm", "--seed", "--viscous", "--coulomb",
                                              "--spring-stiffness", "--pivot-viscous",
+                                             "--stribeck", "--stribeck-vel",
                                              // fault injection (faults.hpp)
                                              "--inject-drop", "--inject-duplicate", "--inject-reorder",
                                              "--inject-delay-ticks", "--inject-freeze-at", "--inject-nan-at",

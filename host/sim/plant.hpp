@@ -36,6 +36,7 @@ struct PlantOptions {
   double pulley_radius = NAN;                        // tendon robot: NAN keeps the robot file's r
   // Friction and stiffness overrides for identification runs (empty / NAN: the robot file's).
   std::vector<double> viscous, coulomb;              // arm2: N m s/rad, N m (1 value or 2)
+  std::vector<double> stribeck_static, stribeck_vel; // arm2: F_s (N m), v_str (rad/s); empty: no Stribeck term
   double spring_stiffness = NAN;                     // tendon robot: N/m
   double pivot_viscous = NAN;                        // tendon robot: N m s/rad
 };
@@ -81,13 +82,30 @@ class Arm2Plant : public Plant {
     if (!std::isnan(o.payload_inertia)) a_.J_t = o.payload_inertia;
     override2("--viscous", o.viscous, a_.viscous);
     override2("--coulomb", o.coulomb, a_.coulomb);
+    if (o.stribeck_static.empty() != o.stribeck_vel.empty())
+      throw OptionError("--stribeck and --stribeck-vel go together");
+    override2("--stribeck", o.stribeck_static, fs_);
+    override2("--stribeck-vel", o.stribeck_vel, vstr_);
+    for (int i = 0; i < 2 && !o.stribeck_vel.empty(); ++i)
+      if (!(vstr_[i] > 0)) throw OptionError("--stribeck-vel values must be > 0");
   }
   int n() const override { return 2; }
   const std::string& robot() const override { return a_.robot; }
   VecN accel(double t, const VecN& q, const VecN& qd, const VecN& tau) override {
     const double d = disturbance(o_, t);
-    const Eigen::Vector2d a = rcs::fdyn_accel(a_, q, qd, tau, Eigen::Vector2d(d, d));
+    const Eigen::Vector2d a = rcs::fdyn_accel(a_, q, qd, tau - stribeck_excess(qd), Eigen::Vector2d(d, d));
     return a;
+  }
+  // Stribeck friction (Armstrong-Helouvry): per joint
+  //   tau_f = f_v qd + (F_c + (F_s - F_c) exp(-(qd / v_str)^2)) tanh(qd / v_s),
+  // the file's viscous + Coulomb part in rcs::friction, the excess over it here.
+  Eigen::Vector2d stribeck_excess(const VecN& qd) const {
+    Eigen::Vector2d f = Eigen::Vector2d::Zero();
+    if (o_.stribeck_vel.empty()) return f;
+    for (int i = 0; i < 2; ++i)
+      f(i) = (fs_[i] - a_.coulomb[i]) * std::exp(-(qd(i) / vstr_[i]) * (qd(i) / vstr_[i])) *
+             std::tanh(qd(i) / a_.coulomb_vel_scale);
+    return f;
   }
   void describe(Params* p) const override {
     auto add2 = [&](const std::string& name, const double v[2]) {
@@ -106,6 +124,10 @@ class Arm2Plant : public Plant {
     add2("viscous_nm_s_rad", a_.viscous);
     add2("coulomb_nm", a_.coulomb);
     p->emplace_back("coulomb_vel_scale_rad_s", a_.coulomb_vel_scale);
+    if (!o_.stribeck_vel.empty()) {
+      add2("stribeck_static_nm", fs_);
+      add2("stribeck_vel_rad_s", vstr_);
+    }
     p->emplace_back("disturbance_amp_rad_s2", o_.dist_amp);
     p->emplace_back("disturbance_omega_rad_s", o_.dist_omega);
   }
@@ -138,6 +160,7 @@ class Arm2Plant : public Plant {
   }
   rcs::Arm2Model a_;
   PlantOptions o_;
+  double fs_[2] = {0, 0}, vstr_[2] = {1, 1};
 };
 
 // The payload of a serial arm: a point mass at `com` (last link frame) merged
@@ -291,6 +314,8 @@ class TendonPlant : public Plant {
 inline std::unique_ptr<Plant> make_plant(const std::string& path, const PlantOptions& o) {
   const rcs::RobotFile file = rcs::load_robot_file(path);
   const std::string model = file.has("model") ? file.string("model") : "";
+  if ((!o.stribeck_static.empty() || !o.stribeck_vel.empty()) && model != "planar2r")
+    throw OptionError("--stribeck/--stribeck-vel are the 2-link arm's");
   if ((!o.viscous.empty() || !o.coulomb.empty()) && model != "planar2r")
     throw OptionError("--viscous/--coulomb are the 2-link arm's (a serial arm takes --friction)");
   if ((!std::isnan(o.spring_stiffness) || !std::isnan(o.pivot_viscous)) && model != "xjoint")

@@ -23,6 +23,7 @@
 #include "rcs_ident/output.hpp"
 #include "rcs_ident/replay.hpp"
 #include "rcs_ident/screen.hpp"
+#include "rcs_ident/stribeck.hpp"
 #include "rcs_ident/signals.hpp"
 #include "rcs_ident/synth.hpp"
 
@@ -63,6 +64,10 @@ const char kHelp[] =
     "                            the base combinations as least squares does, and how many links each leaves\n"
     "                            not physical\n"
     "  --prior-weight G          weight of the robot-file prior of --consistent (default 0.1)\n"
+    "  --friction stribeck --sweep FILE.exc   the log is a run of the sweep FILE (excite --sweep): per joint\n"
+    "                            f_v, F_c, F_s and v_str of f_v v + (F_c + (F_s - F_c) exp(-(v/v_str)^2)) tanh(v/v_s)\n"
+    "                            from the cruise plateaus, the robot file's rigid body subtracted (plot:\n"
+    "                            identification/plot_stribeck.py PREFIX.json OUT.png)\n"
     "  --out-robot FILE          the identified robot file (same format as the input)\n"
     "  --report PREFIX           writes PREFIX.txt and PREFIX.json (default: the text on stdout)\n"
     "  --quiet                   no progress on stderr\n"
@@ -84,6 +89,9 @@ const char kHelp[] =
     "  --harmonics H (default 5) --base-frequency-hz F (default 0.1) --qdd-max A rad/s^2 (default 1.25/s times\n"
     "  qd_max_rad_s per joint) --margin M (default 0.05) --f-min N (default 5) --f-max N (default 40) --iterations N\n"
     "  (default 3000) --seed S --out FILE.exc\n"
+    "  --sweep: joint-by-joint constant-velocity sweeps instead (+v then -v per speed, the others held):\n"
+    "  --levels N (default 8) speeds from --v-min V (default 0.02) to --v-max V rad/s (default 0.5 qd_max),\n"
+    "  --cruise-max S (default 2), within the limits minus --margin\n"
     "\n"
     "synth: a synthetic run with known truth (the host model, RK4, 1 kHz zero-order hold) as an LCM log:\n"
     "  --duration S (default 20) --encoder-counts N (default 0: none) --tau-noise-rel R (of each joint's\n"
@@ -159,11 +167,57 @@ double seconds_since(std::chrono::steady_clock::time_point t0) {
   return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
 }
 
+// --friction stribeck: the sweep's plateaus, per joint f_v, F_c, F_s, v_str.
+int identify_stribeck(const Args& a, const std::string& robot_path, const std::string& log_path) {
+  const IdentModel m = IdentModel::load(robot_path);
+  const SweepDesign d = read_sweep(a.need("--sweep"));
+  ReadOptions ro;
+  m.configure(&ro, nullptr);
+  const std::vector<uint8_t> bytes = read_file_bytes(log_path);
+  RunLog run = read_run(bytes.data(), bytes.size(), log_path, m.n(), ro);
+  const ScreenResult screen = screen_run(&run, m, bytes.data(), bytes.size());
+  const StribeckFit f = fit_stribeck(m, d, run);
+  std::string txt = "rcs-ident: Stribeck friction of " + m.robot() + " from the sweep " + a.get("--sweep") + " (" +
+                    log_path + "), " + std::to_string(f.plateaus_used) + " plateaus\n";
+  for (const std::string& c : screen.cuts) txt += "cut: " + c + "\n";
+  char b[400];
+  std::string js = "{\n  \"robot\": \"" + m.robot() + "\", \"log\": \"" + log_path + "\", \"coulomb_vel_scale_rad_s\": " +
+                   std::to_string(m.coulomb_vel_scale()) + ",\n  \"joints\": [\n";
+  for (int j = 0; j < m.n(); ++j) {
+    const StribeckJoint& J = f.joints[j];
+    std::snprintf(b, sizeof b,
+                  "joint %d: f_v %.6g +- %.2g N m s/rad, F_c %.6g +- %.2g N m, F_s %.6g +- %.2g N m, v_str %.6g +- %.2g "
+                  "rad/s; RMS residual %.3g N m over %ld plateaus\n",
+                  j + 1, J.fv, J.sd_fv, J.fc, J.sd_fc, J.fs, J.sd_fs, J.vstr, J.sd_vstr, J.rms_residual,
+                  static_cast<long>(J.v.size()));
+    txt += b;
+    std::string v = "[", t = "[";
+    for (int k = 0; k < J.v.size(); ++k) {
+      std::snprintf(b, sizeof b, "%s%.9g", k ? ", " : "", J.v(k));
+      v += b;
+      std::snprintf(b, sizeof b, "%s%.9g", k ? ", " : "", J.tau(k));
+      t += b;
+    }
+    std::snprintf(b, sizeof b,
+                  "    {\"fv\": %.9g, \"fc\": %.9g, \"fs\": %.9g, \"vstr\": %.9g, \"sd_fv\": %.3g, \"sd_fc\": %.3g, "
+                  "\"sd_fs\": %.3g, \"sd_vstr\": %.3g, \"rms_residual_nm\": %.3g, ",
+                  J.fv, J.fc, J.fs, J.vstr, J.sd_fv, J.sd_fc, J.sd_fs, J.sd_vstr, J.rms_residual);
+    js += std::string(b) + "\"v_rad_s\": " + v + "], \"tau_friction_nm\": " + t + "]}" + (j + 1 < m.n() ? ",\n" : "\n");
+  }
+  js += "  ]\n}\n";
+  if (a.has("--report")) {
+    write_text_file(a.get("--report") + ".txt", txt);
+    write_text_file(a.get("--report") + ".json", js);
+  }
+  std::fputs(txt.c_str(), stdout);
+  return 0;
+}
+
 int cmd_identify(int argc, char** argv) {
   const Args a = parse(argc, argv, 2,
                        {"--robot", "--log", "--validate", "--mode", "--state-channel", "--command-channel",
                         "--torque-source", "--cutoff-hz", "--decimate", "--reversal-guard", "--coulomb-vel-scale", "--stribeck-vel",
-                        "--loss", "--loss-scale", "--out-robot", "--report", "--prior-weight"},
+                        "--loss", "--loss-scale", "--out-robot", "--report", "--prior-weight", "--friction", "--sweep"},
                        {"--physical", "--quiet", "--consistent"});
   const auto t0 = std::chrono::steady_clock::now();
   const bool quiet = a.has("--quiet");
@@ -180,6 +234,10 @@ int cmd_identify(int argc, char** argv) {
     if (!(mo.stribeck_vel > 0)) throw UsageError("--stribeck-vel must be > 0");
   }
   const std::string robot_path = a.need("--robot"), log_path = a.need("--log");
+  const std::string friction = a.get("--friction", "viscous-coulomb");
+  if (friction != "viscous-coulomb" && friction != "stribeck")
+    throw UsageError("--friction must be viscous-coulomb or stribeck");
+  if (friction == "stribeck") return identify_stribeck(a, robot_path, log_path);
   const IdentModel m = IdentModel::load(robot_path, mo);
   ReadOptions ro;
   FilterOptions fo;
@@ -335,11 +393,37 @@ int cmd_identify(int argc, char** argv) {
   return 0;
 }
 
+int cmd_excite_sweep(const Args& a, int argc, char** argv) {
+  SweepOptions o;
+  if (a.has("--v-min")) o.v_min = to_double("--v-min", a.get("--v-min"));
+  if (a.has("--v-max")) o.v_max = to_double("--v-max", a.get("--v-max"));
+  if (a.has("--levels")) o.levels = static_cast<int>(to_long("--levels", a.get("--levels"), 2, 32));
+  if (a.has("--margin")) o.margin = to_double("--margin", a.get("--margin"));
+  if (a.has("--cruise-max")) o.cruise_max_s = to_double("--cruise-max", a.get("--cruise-max"));
+  if (!(o.v_min > 0) || o.v_max < 0 || (o.v_max > 0 && o.v_max <= o.v_min)) throw UsageError("need 0 < --v-min < --v-max");
+  if (!(o.margin >= 0 && o.margin < 0.5)) throw UsageError("--margin must be in [0, 0.5)");
+  if (!(o.cruise_max_s >= o.cruise_min_s)) throw UsageError("--cruise-max must be >= 0.5 s");
+  const std::string out = a.need("--out");
+  const IdentModel m = IdentModel::load(a.need("--robot"));
+  const SweepDesign d = design_sweep(m, o);
+  std::string cmd = "rcs-ident";
+  for (int i = 1; i < argc; ++i) cmd += std::string(" ") + argv[i];
+  char c[300];
+  std::snprintf(c, sizeof c,
+                "joint-by-joint constant-velocity sweeps (+v then -v), %d speeds from %g rad/s (geometric), ramp %g s, "
+                "dwell %g s; %zu sweeps, %.1f s.\nPlayed by rcs-fw --trajectory fourier --excitation FILE (kind = sweep).",
+                o.levels, o.v_min, o.ramp_s, o.dwell_s, d.joint.size(), d.duration_s());
+  write_text_file(out, format_sweep(d, std::string(c) + "\n" + cmd));
+  std::printf("%s: sweep, %zu sweeps, %.1f s\n", out.c_str(), d.joint.size(), d.duration_s());
+  return 0;
+}
+
 int cmd_excite(int argc, char** argv) {
   const Args a = parse(argc, argv, 2,
                        {"--robot", "--harmonics", "--base-frequency-hz", "--qdd-max", "--margin", "--f-min", "--f-max",
-                        "--iterations", "--seed", "--out"},
-                       {"--quiet"});
+                        "--iterations", "--seed", "--out", "--v-min", "--v-max", "--levels", "--cruise-max"},
+                       {"--quiet", "--sweep"});
+  if (a.has("--sweep")) return cmd_excite_sweep(a, argc, argv);
   ExciteOptions o;
   if (a.has("--harmonics")) o.harmonics = static_cast<int>(to_long("--harmonics", a.get("--harmonics"), 2, 30));
   if (a.has("--base-frequency-hz")) o.f0_hz = to_double("--base-frequency-hz", a.get("--base-frequency-hz"));
