@@ -16,6 +16,7 @@
 
 #include "rcs/robot_file.hpp"
 #include "rcs/serial_link.hpp"
+#include "rcs_ident/candump.hpp"
 #include "rcs_ident/consistent.hpp"
 #include "rcs_ident/excitation.hpp"
 #include "rcs_ident/identify.hpp"
@@ -43,6 +44,8 @@ const char kHelp[] =
     "identify:\n"
     "  --robot FILE              robot file of the model (host/robots/*.robot; its geometry is trusted)\n"
     "  --log LOG                 the run to fit\n"
+    "  --candump FILE --dbc DBC  instead of --log: a `candump -L` of the drives' bus (arms): Q of the state\n"
+    "                            frames, TAU of the command frames at the DBC's resolution, 1 ms per state set\n"
     "  --validate LOG            a held-out run: predicted vs measured torque RMS per joint\n"
     "  --mode base|payload|tendon  base: every base parameter (regrouped, by QR of the regressor) and\n"
     "                            friction; payload (arm2): m_t, J_t and friction, links from the file;\n"
@@ -217,7 +220,8 @@ int cmd_identify(int argc, char** argv) {
   const Args a = parse(argc, argv, 2,
                        {"--robot", "--log", "--validate", "--mode", "--state-channel", "--command-channel",
                         "--torque-source", "--cutoff-hz", "--decimate", "--reversal-guard", "--coulomb-vel-scale", "--stribeck-vel",
-                        "--loss", "--loss-scale", "--out-robot", "--report", "--prior-weight", "--friction", "--sweep"},
+                        "--loss", "--loss-scale", "--out-robot", "--report", "--prior-weight", "--friction", "--sweep",
+                        "--candump", "--dbc"},
                        {"--physical", "--quiet", "--consistent"});
   const auto t0 = std::chrono::steady_clock::now();
   const bool quiet = a.has("--quiet");
@@ -233,7 +237,10 @@ int cmd_identify(int argc, char** argv) {
     mo.stribeck_vel = to_double("--stribeck-vel", a.get("--stribeck-vel"));
     if (!(mo.stribeck_vel > 0)) throw UsageError("--stribeck-vel must be > 0");
   }
-  const std::string robot_path = a.need("--robot"), log_path = a.need("--log");
+  const bool from_can = a.has("--candump");
+  if (from_can && a.has("--log")) throw UsageError("--log and --candump exclude each other");
+  if (from_can && !a.has("--dbc")) throw UsageError("--candump needs --dbc FILE (firmware/can/rcs.dbc)");
+  const std::string robot_path = a.need("--robot"), log_path = from_can ? a.get("--candump") : a.need("--log");
   const std::string friction = a.get("--friction", "viscous-coulomb");
   if (friction != "viscous-coulomb" && friction != "stribeck")
     throw UsageError("--friction must be viscous-coulomb or stribeck");
@@ -287,9 +294,15 @@ int cmd_identify(int argc, char** argv) {
   RunLog run;
   ScreenResult screen;
   {
-    const std::vector<uint8_t> bytes = read_file_bytes(log_path);
-    run = read_run(bytes.data(), bytes.size(), log_path, m.n(), ro);
-    screen = screen_run(&run, m, bytes.data(), bytes.size());
+    if (from_can) {
+      if (m.kind() == ModelKind::Tendon) throw UsageError("--candump reads arm frames (Q, TAU): not the tendon robot");
+      run = read_candump(log_path, a.get("--dbc"), m.robot(), m.n());
+      ro.torque_source = "command (CAN)";
+    } else {
+      const std::vector<uint8_t> bytes = read_file_bytes(log_path);
+      run = read_run(bytes.data(), bytes.size(), log_path, m.n(), ro);
+      screen = screen_run(&run, m, bytes.data(), bytes.size());
+    }
   }
   progress("read " + std::to_string(run.states) + " states, " + std::to_string(run.gaps.size()) + " gaps");
   for (const std::string& c : screen.cuts) progress("cut: " + c);

@@ -1,0 +1,44 @@
+// A run from the CAN bus: a `candump -L` log of the drives' frames decoded
+// with the DBC (firmware/can/rcs.dbc): the state frames' Q (rad) per joint
+// and the command frames' TAU (N m), at the DBC's resolution (1e-5 rad,
+// 0.01 N m in rcs.dbc; the rounding acts as uniform noise of 0.0029 N m RMS
+// on the torque). The frames of the robot are those whose message name starts
+// with its name in capitals (ARM2_...): *_STATE_* carry Q_j (or Q of joint j
+// in *_STATE_j), *_CMD_* carry TAU_j. A state is complete when every joint's
+// Q has come since the last one; it is state k, at t = k dt (the control
+// period: the bus carries no plant time); the torque over [t_{k-1}, t_k] is
+// the command completed after state k-1 (the command source's alignment,
+// signals.hpp). A state without an answer splits the run (a gap).
+#pragma once
+
+#include <cstdint>
+#include <map>
+#include <string>
+#include <vector>
+
+#include "rcs_ident/signals.hpp"
+
+namespace rcs_ident {
+
+struct DbcSignal {
+  std::string name;
+  int start = 0, length = 0;
+  bool is_signed = false;
+  double factor = 1, offset = 0;
+};
+
+struct DbcMessage {
+  uint32_t id = 0;
+  std::string name;
+  int length = 0;
+  std::vector<DbcSignal> signals;
+};
+
+std::map<uint32_t, DbcMessage> parse_dbc(const std::string& text, const std::string& name);
+double decode_signal(const DbcSignal& s, const std::vector<uint8_t>& data);
+
+// `robot` as in the robot file (arm2), n joints, dt the control period (s).
+RunLog read_candump(const std::string& path, const std::string& dbc_path, const std::string& robot, int n,
+                    double dt = 1e-3);
+
+}  // namespace rcs_ident
