@@ -25,7 +25,7 @@ $(IDENT_BIN): $(OBJ)/identification/cli/main.o $(IDENT_LIB) $(HOST_LIB)
 
 ALL_TARGETS += $(IDENT_LIB) $(IDENT_BIN)
 
-# Identification from the CAN bus of a HIL VM run (about 4 min; not in `make test`).
+# Identification from the CAN bus of a HIL VM run (about 6 min; not in `make test`).
 .PHONY: ident-can
 ident-can: $(IDENT_BIN) $(BIN)/rcs-fw $(BIN)/rcs-sim $(BIN)/rcs-logger
 	RCS_BUILD=$(abspath $(BUILD)) HIL_CACHE=$(abspath $(BUILD))/hil $(PY) -m pytest -q -s -p no:cacheprovider tests/hil/ident_can_check.py

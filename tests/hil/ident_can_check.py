@@ -1,4 +1,4 @@
-"""Identification from the CAN bus (`make ident-can`, about 4 min: not in
+"""Identification from the CAN bus (`make ident-can`, about 6 min: not in
 `make test`): the arm2 training excitation with the payload and friction of
 `make ident-record` runs in the HIL VM with firmware and simulator over vcan0
 (CAN FD frames of rcs.dbc; tests/hil/arm2_can_ident_payload.sh); rcs-ident
