@@ -2,6 +2,8 @@
 // of a run (issue 6). Subcommands: identify, excite, synth; see kHelp.
 // Exit codes: 0 done, 1 bad input (log, robot file, excitation) or a failed
 // fit, 2 bad command line.
+#include <unistd.h>
+
 #include <chrono>
 #include <cerrno>
 #include <cmath>
@@ -14,19 +16,26 @@
 
 #include "rcs/robot_file.hpp"
 #include "rcs/serial_link.hpp"
+#include "rcs_ident/candump.hpp"
+#include "rcs_ident/consistent.hpp"
 #include "rcs_ident/excitation.hpp"
 #include "rcs_ident/identify.hpp"
 #include "rcs_ident/lcm_log.hpp"
 #include "rcs_ident/output.hpp"
+#include "rcs_ident/replay.hpp"
+#include "rcs_ident/screen.hpp"
+#include "rcs_ident/stribeck.hpp"
 #include "rcs_ident/signals.hpp"
 #include "rcs_ident/synth.hpp"
 
 using namespace rcs_ident;
+using Eigen::VectorXd;
 
 namespace {
 
 const char kHelp[] =
     "usage: rcs-ident identify --robot FILE --log LOG [options]\n"
+    "       rcs-ident validate --log LOG --robot FILE --plants NAME=FILE,.. --duration S [options]\n"
     "       rcs-ident excite --robot FILE --harmonics H --base-frequency-hz F --out FILE.exc [options]\n"
     "       rcs-ident synth --robot FILE --excitation FILE.exc --out LOG [options]\n"
     "Identifies a robot's friction and inertial parameters from an LCM log (lcm-logger format) of a run\n"
@@ -35,6 +44,8 @@ const char kHelp[] =
     "identify:\n"
     "  --robot FILE              robot file of the model (host/robots/*.robot; its geometry is trusted)\n"
     "  --log LOG                 the run to fit\n"
+    "  --candump FILE --dbc DBC  instead of --log: a `candump -L` of the drives' bus (arms): Q of the state\n"
+    "                            frames, TAU of the command frames at the DBC's resolution, 1 ms per state set\n"
     "  --validate LOG            a held-out run: predicted vs measured torque RMS per joint\n"
     "  --mode base|payload|tendon  base: every base parameter (regrouped, by QR of the regressor) and\n"
     "                            friction; payload (arm2): m_t, J_t and friction, links from the file;\n"
@@ -51,9 +62,29 @@ const char kHelp[] =
     "  --stribeck-vel V          rad/s, adds a Stribeck term fs exp(-(qd/V)^2) tanh(qd/Vs) per joint\n"
     "  --loss none|huber|cauchy  robust loss (default none), --loss-scale S in noise sigmas (default 3)\n"
     "  --physical                bounds: masses, inertias, friction >= 0 (Tc- <= 0) where a parameter is one\n"
+    "  --consistent              (arms, mode base) fit the full link parameters, every link's pseudo-inertia\n"
+    "                            positive definite (log-Cholesky), regularized toward the robot file; reports\n"
+    "                            the base combinations as least squares does, and how many links each leaves\n"
+    "                            not physical\n"
+    "  --prior-weight G          weight of the robot-file prior of --consistent (default 0.1)\n"
+    "  --friction stribeck --sweep FILE.exc   the log is a run of the sweep FILE (excite --sweep): per joint\n"
+    "                            f_v, F_c, F_s and v_str of f_v v + (F_c + (F_s - F_c) exp(-(v/v_str)^2)) tanh(v/v_s)\n"
+    "                            from the cruise plateaus, the robot file's rigid body subtracted (plot:\n"
+    "                            identification/plot_stribeck.py PREFIX.json OUT.png)\n"
     "  --out-robot FILE          the identified robot file (same format as the input)\n"
     "  --report PREFIX           writes PREFIX.txt and PREFIX.json (default: the text on stdout)\n"
     "  --quiet                   no progress on stderr\n"
+    "  Bad data: the states from a controller fault on (CTRL_STATUS) and those within 0.1 s of a torque at\n"
+    "  99.5 % of tau_max_nm are cut (stated in the report); a run saturated more than half the time, too\n"
+    "  short, or not determining the parameters asked (without --consistent) is refused with the reason.\n"
+    "\n"
+    "validate: replays a held-out run (lockstep, the same firmware, controller and trajectory) against\n"
+    "rcs-sim built from each plant file, compares q and tau (ARM_TRUTH, by seq) with the log: RMS and max per\n"
+    "joint, per plant (e.g. true, identified and nominal files):\n"
+    "  --log LOG --robot FILE (the firmware's) --plants NAME=FILE[,NAME=FILE..] --duration S\n"
+    "  --fw-args 'ARGS' (the held-out run's rcs-fw options) --sim-args 'ARGS' (its sensor options, another\n"
+    "  --seed) --bin DIR (default: rcs-ident's own) --keep-logs DIR (default: a temporary one) --report PREFIX\n"
+    "  (PREFIX.txt, PREFIX.json; plot: identification/plot_replay.py PREFIX.json OUT.png)\n"
     "\n"
     "excite: a periodic Fourier-series excitation (Swevers) minimizing the condition number of the base\n"
     "regressor within q_min_rad/q_max_rad (minus --margin of the range), qd_max_rad_s and --qdd-max;\n"
@@ -61,6 +92,9 @@ const char kHelp[] =
     "  --harmonics H (default 5) --base-frequency-hz F (default 0.1) --qdd-max A rad/s^2 (default 1.25/s times\n"
     "  qd_max_rad_s per joint) --margin M (default 0.05) --f-min N (default 5) --f-max N (default 40) --iterations N\n"
     "  (default 3000) --seed S --out FILE.exc\n"
+    "  --sweep: joint-by-joint constant-velocity sweeps instead (+v then -v per speed, the others held):\n"
+    "  --levels N (default 8) speeds from --v-min V (default 0.02) to --v-max V rad/s (default 0.5 qd_max),\n"
+    "  --cruise-max S (default 2), within the limits minus --margin\n"
     "\n"
     "synth: a synthetic run with known truth (the host model, RK4, 1 kHz zero-order hold) as an LCM log:\n"
     "  --duration S (default 20) --encoder-counts N (default 0: none) --tau-noise-rel R (of each joint's\n"
@@ -136,12 +170,59 @@ double seconds_since(std::chrono::steady_clock::time_point t0) {
   return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
 }
 
+// --friction stribeck: the sweep's plateaus, per joint f_v, F_c, F_s, v_str.
+int identify_stribeck(const Args& a, const std::string& robot_path, const std::string& log_path) {
+  const IdentModel m = IdentModel::load(robot_path);
+  const SweepDesign d = read_sweep(a.need("--sweep"));
+  ReadOptions ro;
+  m.configure(&ro, nullptr);
+  const std::vector<uint8_t> bytes = read_file_bytes(log_path);
+  RunLog run = read_run(bytes.data(), bytes.size(), log_path, m.n(), ro);
+  const ScreenResult screen = screen_run(&run, m, bytes.data(), bytes.size());
+  const StribeckFit f = fit_stribeck(m, d, run);
+  std::string txt = "rcs-ident: Stribeck friction of " + m.robot() + " from the sweep " + a.get("--sweep") + " (" +
+                    log_path + "), " + std::to_string(f.plateaus_used) + " plateaus\n";
+  for (const std::string& c : screen.cuts) txt += "cut: " + c + "\n";
+  char b[400];
+  std::string js = "{\n  \"robot\": \"" + m.robot() + "\", \"log\": \"" + log_path + "\", \"coulomb_vel_scale_rad_s\": " +
+                   std::to_string(m.coulomb_vel_scale()) + ",\n  \"joints\": [\n";
+  for (int j = 0; j < m.n(); ++j) {
+    const StribeckJoint& J = f.joints[j];
+    std::snprintf(b, sizeof b,
+                  "joint %d: f_v %.6g +- %.2g N m s/rad, F_c %.6g +- %.2g N m, F_s %.6g +- %.2g N m, v_str %.6g +- %.2g "
+                  "rad/s; RMS residual %.3g N m over %ld plateaus\n",
+                  j + 1, J.fv, J.sd_fv, J.fc, J.sd_fc, J.fs, J.sd_fs, J.vstr, J.sd_vstr, J.rms_residual,
+                  static_cast<long>(J.v.size()));
+    txt += b;
+    std::string v = "[", t = "[";
+    for (int k = 0; k < J.v.size(); ++k) {
+      std::snprintf(b, sizeof b, "%s%.9g", k ? ", " : "", J.v(k));
+      v += b;
+      std::snprintf(b, sizeof b, "%s%.9g", k ? ", " : "", J.tau(k));
+      t += b;
+    }
+    std::snprintf(b, sizeof b,
+                  "    {\"fv\": %.9g, \"fc\": %.9g, \"fs\": %.9g, \"vstr\": %.9g, \"sd_fv\": %.3g, \"sd_fc\": %.3g, "
+                  "\"sd_fs\": %.3g, \"sd_vstr\": %.3g, \"rms_residual_nm\": %.3g, ",
+                  J.fv, J.fc, J.fs, J.vstr, J.sd_fv, J.sd_fc, J.sd_fs, J.sd_vstr, J.rms_residual);
+    js += std::string(b) + "\"v_rad_s\": " + v + "], \"tau_friction_nm\": " + t + "]}" + (j + 1 < m.n() ? ",\n" : "\n");
+  }
+  js += "  ]\n}\n";
+  if (a.has("--report")) {
+    write_text_file(a.get("--report") + ".txt", txt);
+    write_text_file(a.get("--report") + ".json", js);
+  }
+  std::fputs(txt.c_str(), stdout);
+  return 0;
+}
+
 int cmd_identify(int argc, char** argv) {
   const Args a = parse(argc, argv, 2,
                        {"--robot", "--log", "--validate", "--mode", "--state-channel", "--command-channel",
                         "--torque-source", "--cutoff-hz", "--decimate", "--reversal-guard", "--coulomb-vel-scale", "--stribeck-vel",
-                        "--loss", "--loss-scale", "--out-robot", "--report"},
-                       {"--physical", "--quiet"});
+                        "--loss", "--loss-scale", "--out-robot", "--report", "--prior-weight", "--friction", "--sweep",
+                        "--candump", "--dbc"},
+                       {"--physical", "--quiet", "--consistent"});
   const auto t0 = std::chrono::steady_clock::now();
   const bool quiet = a.has("--quiet");
   auto progress = [&](const std::string& s) {
@@ -156,7 +237,14 @@ int cmd_identify(int argc, char** argv) {
     mo.stribeck_vel = to_double("--stribeck-vel", a.get("--stribeck-vel"));
     if (!(mo.stribeck_vel > 0)) throw UsageError("--stribeck-vel must be > 0");
   }
-  const std::string robot_path = a.need("--robot"), log_path = a.need("--log");
+  const bool from_can = a.has("--candump");
+  if (from_can && a.has("--log")) throw UsageError("--log and --candump exclude each other");
+  if (from_can && !a.has("--dbc")) throw UsageError("--candump needs --dbc FILE (firmware/can/rcs.dbc)");
+  const std::string robot_path = a.need("--robot"), log_path = from_can ? a.get("--candump") : a.need("--log");
+  const std::string friction = a.get("--friction", "viscous-coulomb");
+  if (friction != "viscous-coulomb" && friction != "stribeck")
+    throw UsageError("--friction must be viscous-coulomb or stribeck");
+  if (friction == "stribeck") return identify_stribeck(a, robot_path, log_path);
   const IdentModel m = IdentModel::load(robot_path, mo);
   ReadOptions ro;
   FilterOptions fo;
@@ -186,6 +274,13 @@ int cmd_identify(int argc, char** argv) {
   if (!(so.loss_scale > 0)) throw UsageError("--loss-scale must be > 0");
   so.physical = a.has("--physical");
   so.progress = !quiet;
+  const bool consistent = a.has("--consistent");
+  double prior_weight = 0.1;
+  if (a.has("--prior-weight")) prior_weight = to_double("--prior-weight", a.get("--prior-weight"));
+  if (!(prior_weight > 0)) throw UsageError("--prior-weight must be > 0");
+  if (consistent && so.physical) throw UsageError("--consistent and --physical exclude each other (--consistent is the stronger)");
+  so.allow_undetermined = consistent;
+  if (consistent && so.loss != "none") throw UsageError("--consistent fits the squared loss (--loss none)");
 
   std::string mode = a.get("--mode", m.kind() == ModelKind::Tendon ? "tendon" : "base");
   Parametrization par;
@@ -193,10 +288,24 @@ int cmd_identify(int argc, char** argv) {
   else if (mode == "payload") par = payload_parametrization(m);
   else if (mode == "tendon") par = tendon_parametrization(m);
   else throw UsageError("--mode " + mode + " does not fit robot " + m.robot() + " (base|payload for arms, tendon for xjoint)");
+  if (consistent && par.mode != "base") throw UsageError("--consistent is for --mode base of the arms");
   progress("model " + m.robot() + ", " + std::to_string(par.names.size()) + " parameters (" + mode + ")");
 
-  const RunLog run = read_run_file(log_path, m.n(), ro);
+  RunLog run;
+  ScreenResult screen;
+  {
+    if (from_can) {
+      if (m.kind() == ModelKind::Tendon) throw UsageError("--candump reads arm frames (Q, TAU): not the tendon robot");
+      run = read_candump(log_path, a.get("--dbc"), m.robot(), m.n());
+      ro.torque_source = "command (CAN)";
+    } else {
+      const std::vector<uint8_t> bytes = read_file_bytes(log_path);
+      run = read_run(bytes.data(), bytes.size(), log_path, m.n(), ro);
+      screen = screen_run(&run, m, bytes.data(), bytes.size());
+    }
+  }
   progress("read " + std::to_string(run.states) + " states, " + std::to_string(run.gaps.size()) + " gaps");
+  for (const std::string& c : screen.cuts) progress("cut: " + c);
   for (const Gap& g : run.gaps)
     if (!quiet)
       std::fprintf(stderr, "rcs-ident: %s: gap in %s: seq %lld -> %lld (t %.4f -> %.4f s), segments fitted apart\n",
@@ -206,15 +315,47 @@ int cmd_identify(int argc, char** argv) {
   const int D = fo.decimate > 0 ? fo.decimate : std::max(1, static_cast<int>(std::floor(1.0 / run.dt / (2 * fo.cutoff_hz))));
   const double read_s = seconds_since(t0);
   progress("filtered: " + std::to_string(s.t.size()) + " samples");
-  const Estimate e = identify(m, par, s, so);
-  progress("fit done: " + e.termination);
+  const Estimate e_ls = identify(m, par, s, so);
+  progress("fit done: " + e_ls.termination);
+  std::vector<std::string> notes;
+  for (const std::string& c : screen.cuts) notes.push_back("cut: " + c);
+  ConsistentFit cf;
+  if (consistent) {
+    ConsistentOptions co;
+    co.prior_weight = prior_weight;
+    co.threads = so.threads;
+    cf = identify_consistent(m, par, s, e_ls, co);
+    progress("consistent fit done: " + cf.est.termination);
+    notes.insert(notes.end(), cf.notes.begin(), cf.notes.end());
+    if (!(e_ls.cond_scaled < 1e8))
+      notes.push_back("the run does not determine every base parameter (scaled condition number " +
+                      std::to_string(e_ls.cond_scaled) + "): the prior decides the directions it misses");
+    const VectorXd ev_ls = pseudo_inertia_min_eig(m, theta_of_base(m, par, e_ls.x));
+    const VectorXd ev_c = pseudo_inertia_min_eig(m, cf.theta);
+    std::string ls_bad, c_bad;
+    for (int j = 0; j < ev_ls.size(); ++j) {
+      if (!(ev_ls(j) > 0)) ls_bad += " " + std::to_string(j + 1);
+      if (!(ev_c(j) > 0)) c_bad += " " + std::to_string(j + 1);
+    }
+    notes.push_back("links not physical (pseudo-inertia not positive definite): least squares (the smallest change of "
+                    "the file giving its base parameters) " + std::to_string(count_nonphysical(m, theta_of_base(m, par, e_ls.x))) +
+                    (ls_bad.empty() ? "" : " (link" + ls_bad + ")") + ", consistent " +
+                    std::to_string(count_nonphysical(m, cf.theta)) + (c_bad.empty() ? "" : " (link" + c_bad + ")") +
+                    " of " + std::to_string(ev_ls.size()));
+    notes.push_back("--consistent: prior weight " + std::to_string(prior_weight) +
+                    "; base parameters are map * theta of the consistent fit, std of least squares scaled by the chi2 ratio");
+  }
+  const Estimate& e = consistent ? cf.est : e_ls;
 
   Validation v;
   RunLog vrun;
   Samples vs;
   const bool have_val = a.has("--validate");
   if (have_val) {
-    vrun = read_run_file(a.get("--validate"), m.n(), ro);
+    const std::vector<uint8_t> bytes = read_file_bytes(a.get("--validate"));
+    vrun = read_run(bytes.data(), bytes.size(), a.get("--validate"), m.n(), ro);
+    for (const std::string& c : screen_run(&vrun, m, bytes.data(), bytes.size()).cuts)
+      notes.push_back("validation log: " + c);
     vs = process_run(vrun, fo);
     v = validate(m, par, e.x, vs);
     progress("validated on " + a.get("--validate"));
@@ -234,9 +375,10 @@ int cmd_identify(int argc, char** argv) {
   r.loss = so.loss;
   r.torque_source = ro.torque_source;
   r.read_s = read_s;
+  r.notes = notes;
   if (!e.covariance_ok) r.notes.push_back("ceres::Covariance failed: standard deviations unavailable");
   if (a.has("--out-robot")) {
-    const RobotFileUpdate u = robot_file_update(m, par, e.x);
+    const RobotFileUpdate u = robot_file_update(m, par, e.x, consistent ? &cf.theta : nullptr);
     r.notes.insert(r.notes.end(), u.notes.begin(), u.notes.end());
     const std::string text = rewrite_robot_file(read_text_file(robot_path), u,
                                                 "Identified by rcs-ident (mode " + mode + ") from " + log_path +
@@ -264,11 +406,37 @@ int cmd_identify(int argc, char** argv) {
   return 0;
 }
 
+int cmd_excite_sweep(const Args& a, int argc, char** argv) {
+  SweepOptions o;
+  if (a.has("--v-min")) o.v_min = to_double("--v-min", a.get("--v-min"));
+  if (a.has("--v-max")) o.v_max = to_double("--v-max", a.get("--v-max"));
+  if (a.has("--levels")) o.levels = static_cast<int>(to_long("--levels", a.get("--levels"), 2, 32));
+  if (a.has("--margin")) o.margin = to_double("--margin", a.get("--margin"));
+  if (a.has("--cruise-max")) o.cruise_max_s = to_double("--cruise-max", a.get("--cruise-max"));
+  if (!(o.v_min > 0) || o.v_max < 0 || (o.v_max > 0 && o.v_max <= o.v_min)) throw UsageError("need 0 < --v-min < --v-max");
+  if (!(o.margin >= 0 && o.margin < 0.5)) throw UsageError("--margin must be in [0, 0.5)");
+  if (!(o.cruise_max_s >= o.cruise_min_s)) throw UsageError("--cruise-max must be >= 0.5 s");
+  const std::string out = a.need("--out");
+  const IdentModel m = IdentModel::load(a.need("--robot"));
+  const SweepDesign d = design_sweep(m, o);
+  std::string cmd = "rcs-ident";
+  for (int i = 1; i < argc; ++i) cmd += std::string(" ") + argv[i];
+  char c[300];
+  std::snprintf(c, sizeof c,
+                "joint-by-joint constant-velocity sweeps (+v then -v), %d speeds from %g rad/s (geometric), ramp %g s, "
+                "dwell %g s; %zu sweeps, %.1f s.\nPlayed by rcs-fw --trajectory fourier --excitation FILE (kind = sweep).",
+                o.levels, o.v_min, o.ramp_s, o.dwell_s, d.joint.size(), d.duration_s());
+  write_text_file(out, format_sweep(d, std::string(c) + "\n" + cmd));
+  std::printf("%s: sweep, %zu sweeps, %.1f s\n", out.c_str(), d.joint.size(), d.duration_s());
+  return 0;
+}
+
 int cmd_excite(int argc, char** argv) {
   const Args a = parse(argc, argv, 2,
                        {"--robot", "--harmonics", "--base-frequency-hz", "--qdd-max", "--margin", "--f-min", "--f-max",
-                        "--iterations", "--seed", "--out"},
-                       {"--quiet"});
+                        "--iterations", "--seed", "--out", "--v-min", "--v-max", "--levels", "--cruise-max"},
+                       {"--quiet", "--sweep"});
+  if (a.has("--sweep")) return cmd_excite_sweep(a, argc, argv);
   ExciteOptions o;
   if (a.has("--harmonics")) o.harmonics = static_cast<int>(to_long("--harmonics", a.get("--harmonics"), 2, 30));
   if (a.has("--base-frequency-hz")) o.f0_hz = to_double("--base-frequency-hz", a.get("--base-frequency-hz"));
@@ -334,6 +502,120 @@ int cmd_synth(int argc, char** argv) {
   return 0;
 }
 
+std::vector<std::string> split(const std::string& s, char sep) {
+  std::vector<std::string> out;
+  std::string cur;
+  for (char c : s) {
+    if (c == sep || (sep == ' ' && (c == '\t' || c == '\n'))) {
+      if (!cur.empty()) out.push_back(cur);
+      cur.clear();
+    } else {
+      cur += c;
+    }
+  }
+  if (!cur.empty()) out.push_back(cur);
+  return out;
+}
+
+std::string self_dir() {
+  char buf[4096];
+  const ssize_t k = readlink("/proc/self/exe", buf, sizeof buf - 1);
+  if (k <= 0) return ".";
+  std::string p(buf, static_cast<std::size_t>(k));
+  return p.substr(0, p.rfind('/'));
+}
+
+int cmd_validate(int argc, char** argv) {
+  const Args a = parse(argc, argv, 2,
+                       {"--log", "--robot", "--plants", "--duration", "--fw-args", "--sim-args", "--bin", "--keep-logs",
+                        "--report"},
+                       {"--quiet"});
+  ReplayOptions o;
+  o.bin_dir = a.get("--bin", self_dir());
+  o.fw_robot = a.need("--robot");
+  o.fw_args = split(a.get("--fw-args"), ' ');
+  o.sim_args = split(a.get("--sim-args"), ' ');
+  o.duration_s = to_double("--duration", a.need("--duration"));
+  if (!(o.duration_s > 0 && o.duration_s <= 3600)) throw UsageError("--duration must be in (0, 3600]");
+  const std::string log = a.need("--log");
+  std::vector<std::pair<std::string, std::string>> plants;
+  for (const std::string& item : split(a.need("--plants"), ',')) {
+    const std::size_t eq = item.find('=');
+    if (eq == std::string::npos || eq == 0 || eq + 1 == item.size())
+      throw UsageError("--plants: '" + item + "' is not NAME=FILE");
+    plants.emplace_back(item.substr(0, eq), item.substr(eq + 1));
+  }
+  const IdentModel m = IdentModel::load(o.fw_robot);
+  if (m.kind() == ModelKind::Tendon) throw UsageError("validate compares arm states (ARM_TRUTH): not the tendon robot");
+  std::string dir = a.get("--keep-logs");
+  if (dir.empty()) {
+    char tmpl[] = "/tmp/rcs-ident-validate-XXXXXX";
+    if (!mkdtemp(tmpl)) throw std::runtime_error("cannot make a temporary directory");
+    dir = tmpl;
+  }
+  std::vector<ReplayComparison> res;
+  for (const auto& pl : plants) {
+    IdentModel::load(pl.second);  // a clear error before any run
+    o.plant_robot = pl.second;
+    o.log_path = dir + "/replay_" + pl.first + ".lcmlog";
+    if (!a.has("--quiet")) std::fprintf(stderr, "rcs-ident: replay against %s (%s)\n", pl.first.c_str(), pl.second.c_str());
+    replay(o);
+    res.push_back(compare_runs(log, o.log_path, m.n()));
+  }
+  std::string txt = "rcs-ident validate: " + log + " replayed in lockstep (rcs-fw --robot " + o.fw_robot + " " +
+                    a.get("--fw-args") + "; rcs-sim " + a.get("--sim-args") + ")\n";
+  char b[400];
+  std::snprintf(b, sizeof b, "%-12s %5s %13s %13s %13s %13s\n", "plant", "joint", "q RMS (rad)", "q max (rad)",
+                "tau RMS (Nm)", "tau max (Nm)");
+  txt += b;
+  std::string js = "{\n  \"log\": \"" + log + "\",\n  \"plants\": [\n";
+  auto vec = [](const Eigen::VectorXd& v) {
+    std::string s = "[";
+    char c[40];
+    for (int i = 0; i < v.size(); ++i) {
+      std::snprintf(c, sizeof c, "%s%.9g", i ? ", " : "", v(i));
+      s += c;
+    }
+    return s + "]";
+  };
+  for (std::size_t k = 0; k < plants.size(); ++k) {
+    const ReplayComparison& c = res[k];
+    for (int j = 0; j < m.n(); ++j) {
+      std::snprintf(b, sizeof b, "%-12s %5d %13.4g %13.4g %13.4g %13.4g\n", plants[k].first.c_str(), j + 1, c.q_rms(j),
+                    c.q_max(j), c.tau_rms(j), c.tau_max(j));
+      txt += b;
+    }
+    // Series every 10th matched sample for the plot.
+    std::string series;
+    for (int j = 0; j < m.n(); ++j) {
+      const long N = c.t.size(), K = (N + 9) / 10;
+      Eigen::VectorXd tt(K), qr(K), qq(K), tr(K), tq(K);
+      for (long i = 0; i < K; ++i) {
+        tt(i) = c.t(10 * i);
+        qr(i) = c.q_ref(10 * i, j);
+        qq(i) = c.q(10 * i, j);
+        tr(i) = c.tau_ref(10 * i, j);
+        tq(i) = c.tau(10 * i, j);
+      }
+      if (j == 0) series += "\"t_s\": " + vec(tt);
+      series += ", \"q_log_" + std::to_string(j + 1) + "\": " + vec(qr) + ", \"q_replay_" + std::to_string(j + 1) +
+                "\": " + vec(qq) + ", \"tau_log_" + std::to_string(j + 1) + "\": " + vec(tr) + ", \"tau_replay_" +
+                std::to_string(j + 1) + "\": " + vec(tq);
+    }
+    js += "    {\"name\": \"" + plants[k].first + "\", \"robot\": \"" + plants[k].second +
+          "\", \"matched\": " + std::to_string(c.matched) + ", \"q_rms_rad\": " + vec(c.q_rms) +
+          ", \"q_max_rad\": " + vec(c.q_max) + ", \"tau_rms_nm\": " + vec(c.tau_rms) + ", \"tau_max_nm\": " +
+          vec(c.tau_max) + ",\n     " + series + "}" + (k + 1 < plants.size() ? ",\n" : "\n");
+  }
+  js += "  ]\n}\n";
+  if (a.has("--report")) {
+    write_text_file(a.get("--report") + ".txt", txt);
+    write_text_file(a.get("--report") + ".json", js);
+  }
+  std::fputs(txt.c_str(), stdout);
+  return 0;
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -351,8 +633,9 @@ int main(int argc, char** argv) {
     if (sub == "identify") return cmd_identify(argc, argv);
     if (sub == "excite") return cmd_excite(argc, argv);
     if (sub == "synth") return cmd_synth(argc, argv);
-    throw UsageError(sub.empty() ? "a subcommand is required (identify, excite, synth)"
-                                 : "unknown subcommand '" + sub + "' (identify, excite, synth)");
+    if (sub == "validate") return cmd_validate(argc, argv);
+    throw UsageError(sub.empty() ? "a subcommand is required (identify, validate, excite, synth)"
+                                 : "unknown subcommand '" + sub + "' (identify, validate, excite, synth)");
   } catch (const UsageError& e) {
     std::fprintf(stderr, "rcs-ident: %s\n(rcs-ident --help for usage)\n", e.what());
     return 2;

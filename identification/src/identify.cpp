@@ -14,11 +14,11 @@ using Eigen::MatrixXd;
 using Eigen::VectorXd;
 
 namespace {
-
 constexpr double kInf = std::numeric_limits<double>::infinity();
+// Above it the regressor is numerically rank deficient for the parameters asked.
+constexpr double kMaxCondScaled = 1e8;
+}  // namespace
 
-// Physical sign of a standard parameter name (0: free): masses, diagonal
-// inertias, motor inertia, viscous and Coulomb >= 0; the toolbox's Tc- <= 0.
 int physical_sign(const std::string& name) {
   auto starts = [&](const char* p) { return name.rfind(p, 0) == 0; };
   if (starts("fcn")) return -1;
@@ -28,6 +28,8 @@ int physical_sign(const std::string& name) {
     return 1;
   return 0;
 }
+
+namespace {
 
 void fill_bounds(Parametrization& p, const std::vector<bool>& bounded) {
   const int np = static_cast<int>(p.names.size());
@@ -139,9 +141,6 @@ Parametrization tendon_parametrization(const IdentModel& m) {
   return p;
 }
 
-namespace {
-
-// A = [Y_k Phi] stacked (rows n*k + j), b = tau - Y theta0 - known.
 void design(const IdentModel& m, const Parametrization& par, const Samples& s, MatrixXd* A, VectorXd* b) {
   const int n = m.n(), P = m.num_params();
   const long N = s.t.size();
@@ -157,6 +156,8 @@ void design(const IdentModel& m, const Parametrization& par, const Samples& s, M
     b->segment(i * n, n) = use.asDiagonal() * (s.tau.row(i).transpose() - Y * par.theta0 - m.known(q, qd, qdd));
   }
 }
+
+namespace {
 
 double cond(const MatrixXd& A) {
   Eigen::JacobiSVD<MatrixXd> svd(A);
@@ -201,6 +202,19 @@ Estimate identify(const IdentModel& m, const Parametrization& par, const Samples
     for (int j = 0; j < n; ++j) e.sigma(j) = std::max(e.sigma(j), std::max(floor, 1e-12));
   }
   VectorXd w = e.sigma.cwiseInverse();
+  {
+    const MatrixXd Aw = w.replicate(N, 1).asDiagonal() * A;
+    e.cond = cond(Aw);
+    e.cond_scaled = cond(Aw * Aw.colwise().norm().cwiseMax(1e-300).cwiseInverse().asDiagonal());
+  }
+  if (!(e.cond_scaled < kMaxCondScaled) && !opt.allow_undetermined) {
+    char msg[300];
+    std::snprintf(msg, sizeof msg,
+                  "refused: the run does not determine the %d parameters asked (scaled condition number %.3g > %.0e): "
+                  "a longer or richer run, --mode payload, or --consistent",
+                  p, e.cond_scaled, kMaxCondScaled);
+    throw std::runtime_error(msg);
+  }
   // 2. Ceres, whitened residuals.
   ceres::Problem::Options po;
   po.loss_function_ownership = ceres::DO_NOT_TAKE_OWNERSHIP;  // one loss shared by every block
@@ -271,9 +285,6 @@ Estimate identify(const IdentModel& m, const Parametrization& par, const Samples
   e.cov = scale.cwiseInverse().asDiagonal() * Cu * scale.cwiseInverse().asDiagonal() * e.chi2_reduced;
   e.stddev = e.cov.diagonal().cwiseMax(0).cwiseSqrt();
   if (!e.covariance_ok) e.stddev.setConstant(std::numeric_limits<double>::quiet_NaN());
-  const MatrixXd Aw = w.replicate(N, 1).asDiagonal() * A;
-  e.cond = cond(Aw);
-  e.cond_scaled = cond(Aw * Aw.colwise().norm().cwiseInverse().asDiagonal());
   e.solve_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   return e;
 }

@@ -45,6 +45,7 @@ struct SolveOptions {
   double loss_scale = 3.0;    // in units of sigma_j
   bool physical = false;
   bool progress = false;      // Ceres iterations on stderr
+  bool allow_undetermined = false;  // fit even if the run does not determine every parameter (--consistent)
   int threads = 2;
 };
 
@@ -61,6 +62,14 @@ struct Estimate {
   bool covariance_ok = false;
   std::string termination;
 };
+
+// The stacked rows of a fit: A = [Y_k Phi] (row n*k + j), b = tau - Y theta0 -
+// known, rows left out (Samples::use) zero.
+void design(const IdentModel& m, const Parametrization& par, const Samples& s, Eigen::MatrixXd* A, Eigen::VectorXd* b);
+
+// Physical sign of a standard parameter name (0: free): masses, diagonal
+// inertias, motor inertia, viscous and Coulomb >= 0; the toolbox's Tc- <= 0.
+int physical_sign(const std::string& name);
 
 Estimate identify(const IdentModel& m, const Parametrization& par, const Samples& s, const SolveOptions& opt = {});
 
