@@ -1,4 +1,4 @@
-# Identification (issue 6): librcs_ident.a (LCM log reader, regressors, base
+# Identification: librcs_ident.a (LCM log reader, regressors, base
 # parameters, filtering, the Ceres fit, Fourier excitation, synthetic runs)
 # and the tool rcs-ident (identify / excite / synth). C++17, Ceres + Eigen.
 IDENT_LIB      := $(LIB)/librcs_ident.a

@@ -1,4 +1,4 @@
-/* The SocketCAN protocol of the firmware (issue 5): frame layouts, an
+/* The SocketCAN protocol of the firmware: frame layouts, an
  * allocation-free codec between fw_state / fw_command and CAN frames, and the
  * frame set of each robot for the bus-load budget (fw_busload.h).
  * firmware/can/rcs.dbc describes the same frames for cantools / candump.

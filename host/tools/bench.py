@@ -394,7 +394,7 @@ def python_puma560(build, out):
 
 
 def identification(build, out, duration_s=60.0):
-    """Issue 6, acceptance 6: time rcs-ident on 60 s of 1 kHz Puma 560 log
+    """Time rcs-ident on 60 s of 1 kHz Puma 560 log
     (a synthetic run with known truth: rcs-ident synth, 2^20-count encoders,
     1 % torque noise), median of 3, with the same run's log read timed alone."""
     build = Path(build) if Path(build).is_absolute() else REPO / build

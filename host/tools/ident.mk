@@ -1,4 +1,4 @@
-# Parameter identification logs (issue 6): the firmware plays the Fourier
+# Parameter identification logs: the firmware plays the Fourier
 # excitations of host/robots/*.exc against the simulator with friction,
 # encoder quantization and measurement noise on, lcm-logger records
 # (host/tools/scenario.py: record_ident_logs). Then rcs-ident, when built.

@@ -27,7 +27,7 @@ RECV_BUF_BYTES = 4194304
 LOCKSTEP_NICE = 10
 
 
-# The Puma 560 tracking scenario (issue 3): jtraj(qz, qr) in 2 s, held 1 s,
+# The Puma 560 tracking scenario: jtraj(qz, qr) in 2 s, held 1 s,
 # with a 2 kg payload at the flange that the firmware's model does not know.
 PUMA_SIM = ["--payload-mass", "2", "--start-pose", "qz"]
 PUMA_FW = ["--from-pose", "qz", "--to-pose", "qr", "--tf", "2"]
@@ -190,7 +190,7 @@ def run_puma(log_path, controller, build="build", clock="lockstep", duration_s=3
                robot="host/robots/puma560.robot", fw_env=fw_env, timeout_s=timeout_s, fw_cmd_prefix=fw_cmd_prefix)
 
 
-# The tendon robot (issue 4): computed torque control of one output of the
+# The tendon robot: computed torque control of one output of the
 # 2-X-joint robot, a smooth (cubic) 20 deg move in 1 s from rest at alpha = 0.
 TENDON_FW = ["--controller", "tendon_ctc", "--from-q", "0", "--to-q", "0.3490658503988659", "--tf", "1",
              "--kp", "100", "--kd", "20", "--f-min", "10", "--f-max", "60"]
@@ -212,7 +212,7 @@ def run_tendon_open_loop(log_path, pulley_radius_m=None, build="build", duration
                duration_s=duration_s, robot="host/robots/xjoint2.robot")
 
 
-# Excitation runs for parameter identification (issue 6): the firmware plays a
+# Excitation runs for parameter identification: the firmware plays a
 # Fourier excitation (host/robots/*.exc, --trajectory fourier) and the
 # simulator starts at rest at its q(0), with sensors and friction as asked.
 def read_excitation(path):

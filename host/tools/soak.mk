@@ -1,4 +1,4 @@
-# `make soak`: the real-time soak of issue 7 (host/tools/soak.py): the arm2
+# `make soak`: the real-time soak (host/tools/soak.py): the arm2
 # PI-sat run over LCM, firmware and simulator on their own 1 kHz clocks, for
 # SOAK_SECONDS; the period error and compute time distributions, overruns and
 # link quality in $(OUT)/soak/ (soak.txt, soak.json, soak_period_error.png).

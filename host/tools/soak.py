@@ -1,5 +1,5 @@
 #!/usr/bin/python3
-"""Real-time soak (`make soak`, issue 7): the 2-link arm's PI-sat run over LCM
+"""Real-time soak (`make soak`): the 2-link arm's PI-sat run over LCM
 with the firmware and the simulator both on their own 1 kHz clocks for
 SOAK_SECONDS (default 600), the firmware asking for SCHED_FIFO 80 and mlockall
 (--rt; --cpu N pins it) and the simulator started under SCHED_FIFO 70 where

@@ -1,5 +1,5 @@
 // rcs-ident: identification of friction and inertial parameters from LCM logs
-// of a run (issue 6). Subcommands: identify, excite, synth; see kHelp.
+// of a run. Subcommands: identify, excite, synth; see kHelp.
 // Exit codes: 0 done, 1 bad input (log, robot file, excitation) or a failed
 // fit, 2 bad command line.
 #include <unistd.h>

@@ -1,4 +1,4 @@
-# Fuzzing and the sanitizer build (issue 7).
+# Fuzzing and the sanitizer build.
 #
 # libFuzzer targets (tests/fuzz/fuzz_*.c[pp], what each exercises and asserts
 # in its header) built with clang-14 + ASan + UBSan into $(BUILD)/fuzz/, from

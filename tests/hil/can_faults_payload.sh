@@ -1,6 +1,6 @@
 # HIL payload (inside the VM, busybox sh, cwd /hil): bad frames and state loss
-# over a real vcan0 (issue 5, acceptance 3) and the heap probe over CAN
-# (acceptance 5). Blocks come back between NAME-BEGIN / NAME-END markers.
+# over a real vcan0 and the heap probe over CAN.
+# Blocks come back between NAME-BEGIN / NAME-END markers.
 #
 # A: rcs-fw (real-time clock) with can_inject as its plant: 1,000 good
 #    states at 1 kHz with the bad frames of can_inject's schedule and a

@@ -1,5 +1,5 @@
-/* can_inject: bad frames on a SocketCAN bus against a running rcs-fw (issue 5,
- * acceptance 3). Frames are built with the firmware core's own codec
+/* can_inject: bad frames on a SocketCAN bus against a running rcs-fw.
+ * Frames are built with the firmware core's own codec
  * (fw_can_encode_state), then spoiled one way at a time.
  *
  *   can_inject --mode plant [--iface vcan0] [--good 700] [--silence-ms 400] [--bad 1]

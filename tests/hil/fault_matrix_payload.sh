@@ -1,5 +1,5 @@
 # HIL payload (inside the VM, busybox sh, cwd /hil): the fault matrix of
-# issue 7 over a real vcan0 (CAN FD frames of rcs.dbc) for one robot. The
+# over a real vcan0 (CAN FD frames of rcs.dbc) for one robot. The
 # cells are /hil/cells.sh, written by tests/hil/test_hil_fault_matrix.py from
 # tests/integration/fault_cells.py: FW_ARGS and SIM_ARGS (the robot's
 # controller run, as over LCM), then one line "cell NAME CLOCK DURATION

@@ -1,4 +1,4 @@
-# Hardware-in-the-loop VM harness (issue 5). Included from the top Makefile:
+# Hardware-in-the-loop VM harness. Included from the top Makefile:
 #   include tests/hil/rules.mk
 # `make hil-vm-smoke` builds can_roundtrip (dynamically linked, so the VM's
 # copy-with-shared-libraries path is exercised too) and runs 10,000 classic and
@@ -29,8 +29,8 @@ hil-vm-test: $(HIL_BIN)/can_roundtrip
 # VM's boot and vcan0 are checked on every CI run.
 TEST_BINS += $(HIL_BIN)/can_roundtrip
 
-# can_inject: bad frames against a running rcs-fw over CAN (acceptance 3 of
-# issue 5), built on the firmware core's codec.
+# can_inject: bad frames against a running rcs-fw over CAN,
+# built on the firmware core's codec.
 $(HIL_BIN)/can_inject: $(HIL_DIR)/can_inject.c $(LIB_FW_CORE)
 	@mkdir -p $(@D)
 	$(CC) $(CFLAGS) -Ifirmware/core -o $@ $< $(LIB_FW_CORE) -lm $(LDFLAGS)

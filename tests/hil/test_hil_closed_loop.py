@@ -1,4 +1,4 @@
-"""Acceptance 1 of the CAN issue: the 2-link seed scenario (PI-sat) over a real
+"""The 2-link seed scenario (PI-sat) over a real
 vcan interface, inside the HIL VM, matches its LCM run (|e| at t = 2 s within
 2x per joint, the same fault-free outcome); the Puma tracking run over vcan
 fits the bus budget rcs-busload reports for its frame set and passes."""
@@ -70,7 +70,7 @@ def test_pi_sat_over_vcan_matches_its_lcm_run(tmp_path):
     for i in range(2):
         a, b = abs(can["e_at_2s"][i]), abs(lcm["e_at_2s"][i])
         assert b / 2 <= a <= 2 * b, (i, can["e_at_2s"], lcm["e_at_2s"])
-    # Acceptance 2: the candump log of the bus, decoded with the DBC by cantools,
+    # The candump log of the bus, decoded with the DBC by cantools,
     # gives the values the simulator logged on LCM (ARM_TRUTH), to the DBC's
     # resolution: the i-th state frame is state i, the j-th command answers state j
     # and is the torque ARM_TRUTH j+1 says was applied.

@@ -1,4 +1,4 @@
-"""Issue 7, acceptance 1 over CAN: the fault matrix of each robot's controller
+"""The fault matrix of each robot's controller
 (arm2 smc_pi_sat in the paper's scenario, the Puma 560 smc_pi_sat tracking
 run, the tendon robot's tendon_ctc of alpha_2) over a real vcan0 inside the
 HIL VM: one VM boot per robot (tests/hil/fault_matrix_payload.sh), the cells

@@ -1,4 +1,4 @@
-"""The cells of the fault matrix (issue 7): what each fault injects, how a run
+"""The cells of the fault matrix: what each fault injects, how a run
 of a robot's controller is made and judged, and the log completeness check
 every run passes. Used by tests/integration/test_fault_matrix.py (LCM) and
 tests/hil/test_hil_fault_matrix.py (CAN, in the VM).

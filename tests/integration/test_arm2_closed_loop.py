@@ -1,4 +1,4 @@
-"""Acceptance 3 of the 2-link issue: the Section 4 scenario over real LCM in
+"""The Section 4 scenario over real LCM in
 lockstep, firmware and simulator as separate processes, at the 1 kHz-feasible
 gain; figures computed from the lcm-logger file by the analysis tool."""
 import pytest
@@ -63,7 +63,7 @@ def test_summary_has_the_documented_shape(runs):
 
 
 def test_realtime_mode_reports_its_timing_on_the_status_channel(build, tmp_path):
-    """Acceptance 7 (the 10 s figure is `make bench`): both programs tick on
+    """(The 10 s figure is `make bench`.) Both programs tick on
     their own 1 kHz clocks; the status channel carries the period error
     distribution and overruns, and the run summary repeats them. Wall-clock
     figures are checked for consistency only, never for speed."""

@@ -1,4 +1,4 @@
-"""Issue 5: frames made by the firmware's C codec (firmware/core/fw_can.c)
+"""Frames made by the firmware's C codec (firmware/core/fw_can.c)
 decode with cantools and firmware/can/rcs.dbc to the values encoded, to the
 DBC's resolution; and frames cantools encodes from the DBC decode in the C
 codec. cantools is test-only, in the venv build/venv (created and filled

@@ -1,4 +1,4 @@
-"""Excitation playback for identification (issue 6): rcs-fw --trajectory
+"""Excitation playback for identification: rcs-fw --trajectory
 fourier --excitation FILE over LCM in lockstep against rcs-sim with the
 identification sensors and friction on. Checks the setpoint against the series
 evaluated here in Python (independent of the firmware's recurrence), the

@@ -1,4 +1,4 @@
-"""Issue 7, acceptance 1: the fault matrix over LCM. Each robot's controller
+"""The fault matrix over LCM. Each robot's controller
 (arm2 smc_pi_sat in the paper's scenario, the Puma 560 smc_pi_sat tracking
 run, the tendon robot's tendon_ctc of alpha_2) against each fault the
 simulator injects on the state channel (rcs-sim --inject-*, host/sim/faults.hpp),

@@ -1,4 +1,4 @@
-"""Acceptance 6 of the 2-link issue: bad input to the running firmware over
+"""Bad input to the running firmware over
 LCM. The test plays the plant itself (lcmnet.Peer) so it can send what a
 broken or hostile peer would: malformed bytes, wrong types, wrong sizes,
 wrong joint counts, repeated states, NaN, and then silence."""
@@ -112,7 +112,7 @@ def test_silence_beyond_the_freshness_limit_faults_stale_state_and_zero_torque(b
     cmds = fw.commands()
     safe = [c for c in cmds if c.mode == arm_command_t.MODE_SAFE]
     assert safe, "no safe command after the fault"
-    # issue 7: the safe reaction ramps the torque to zero over --safe-ramp-ticks (100),
+    # The safe reaction ramps the torque to zero over --safe-ramp-ticks (100),
     # zero from then on (test_fw_faults.py checks the ramp itself)
     last = max((c for c in cmds if c.mode == arm_command_t.MODE_TORQUE), key=lambda c: c.seq)
     for c in safe:
@@ -136,7 +136,7 @@ def test_nonfinite_state_faults_nonfinite_state(build):
     assert st.state_name == "fault" and st.fault_reason == "nonfinite_state"
     answer = [c for c in fw.commands() if c.state_seq == 100]
     assert answer and answer[0].mode == arm_command_t.MODE_SAFE
-    # issue 7: the first tick of the safe ramp, 0.99 of the last torque (no damping: no usable qd)
+    # The first tick of the safe ramp, 0.99 of the last torque (no damping: no usable qd)
     last = max((c for c in fw.commands() if c.mode == arm_command_t.MODE_TORQUE), key=lambda c: c.seq)
     assert list(answer[0].tau_nm[:2]) == pytest.approx([0.99 * x for x in last.tau_nm[:2]], abs=1e-12)
     assert all(c.mode == arm_command_t.MODE_SAFE for c in fw.commands() if c.state_seq > 100)

@@ -1,4 +1,4 @@
-"""Issue 7, acceptance 5: every fault reason of the firmware is reachable and
+"""Every fault reason of the firmware is reachable and
 asserted over LCM, the test playing the plant (lcmnet.Peer) as in
 test_fw_bad_input.py; the safe reaction (a linear torque ramp to zero within
 --safe-ramp-ticks with damping opposing qd, MODE_SAFE on every command after

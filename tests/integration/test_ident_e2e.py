@@ -1,4 +1,4 @@
-"""End to end of issue 6: the firmware plays the excitations of
+"""End to end: the firmware plays the excitations of
 identification/excitations/ (rcs-fw --trajectory fourier) against rcs-sim with
 friction, quantization and noise, lcm-logger records, rcs-ident identifies;
 the identified robot file is then run by rcs-sim and rcs-fw (the format both
@@ -60,7 +60,7 @@ def test_tendon_stiffness_and_friction_through_the_simulator(build, ident, tmp_p
 
 
 def test_identified_payload_in_the_nominal_model_lowers_the_smc_tracking_error(build, ident, tmp_path):
-    """Acceptance 5 of issue 6: the loop closed. Identify the payload from an
+    """The loop closed. Identify the payload from an
     excitation run of the plant that carries the paper's payload, then run the
     paper's Section 4 scenario (same plant, payload and disturbance) twice with
     the same gain: the firmware's nominal model from arm2.robot (no payload)

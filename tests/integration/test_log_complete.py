@@ -1,4 +1,4 @@
-"""Issue 7, acceptance 4: a 60 s logged run shows zero missing messages.
+"""A 60 s logged run shows zero missing messages.
 
 The 2-link paper scenario (PI-sat) for 60 s on the 1 kHz clock (both
 programs realtime), over LCM, recorded by rcs-logger through scenario.run

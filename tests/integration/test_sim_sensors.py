@@ -1,4 +1,4 @@
-"""The simulator's sensor model and friction options (issue 6, identification
+"""The simulator's sensor model and friction options (for identification
 logs): encoder quantization, Gaussian noise on the sensed q, qd and torque,
 friction overrides. The test plays the firmware in lockstep over LCM and
 compares ARM_STATE (sensed) with ARM_TRUTH (exact) and with independent

@@ -1,4 +1,4 @@
-# Issue 7: the fault state machine, limits and windows of the firmware core.
+# The fault state machine, limits and windows of the firmware core.
 $(BIN)/test_fw_faults: $(OBJ)/tests/unit/test_fw_faults.o $(FW_INIT_OBJS) $(LIB_FW_CORE)
 	@mkdir -p $(dir $@)
 	$(CXX) $^ $(GTEST_LIBS) -lm -o $@

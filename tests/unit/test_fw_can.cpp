@@ -1,4 +1,4 @@
-// The CAN protocol of issue 5: worst-case bus load against hand counts of the
+// The CAN protocol: worst-case bus load against hand counts of the
 // frame fields, and the codec like hand code (bytes, round trips, each error).
 #include <gtest/gtest.h>
 

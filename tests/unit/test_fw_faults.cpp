@@ -1,4 +1,4 @@
-// Issue 7, the core pieces against hand computations: the safe-reaction ramp,
+// The core pieces against hand computations: the safe-reaction ramp,
 // the torque rate limiter, the sliding windows of link quality and overrun
 // budget, and the state machine of the tick (init -> armed -> running ->
 // fault -> reset), every fault reason the core raises.

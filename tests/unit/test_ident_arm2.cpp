@@ -1,4 +1,4 @@
-// Acceptance 2 of issue 6 on the 2-link arm, on synthetic logs with known
+// The 2-link arm on synthetic logs with known
 // truth (the truth robot file below; the plant is the host model, see
 // rcs_ident/synth.hpp), in two modes:
 //  (a) every base parameter and friction coefficient from scratch, the truth

@@ -1,5 +1,5 @@
 // The LCM event-log reader (rcs_ident/lcm_log.hpp) and the run reader
-// (rcs_ident/signals.hpp) on good and bad logs, and acceptance 7 of issue 6:
+// (rcs_ident/signals.hpp) on good and bad logs, and the speed check:
 // rcs-ident identify on a truncated log, a wrong channel, a wrong type
 // fingerprint and an empty log exits non-zero with a clear message (popen, as
 // a user sees it). The good logs are written by hand here (big-endian header,

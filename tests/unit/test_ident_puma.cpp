@@ -1,4 +1,4 @@
-// Acceptance 3 and 6 of issue 6 on the Puma 560: a 60 s synthetic log at
+// The Puma 560: a 60 s synthetic log at
 // 1 kHz of the robot file's model (toolbox friction, Coulomb smoothed as the
 // simulator does) along identification/excitations/puma560.exc, with torque
 // noise of 1% of each joint's RMS and encoder quantization of 2^20 counts per

@@ -1,4 +1,4 @@
-// Acceptance 4 of issue 6: the tendon robot's pivot friction f_v and spring
+// The tendon robot's pivot friction f_v and spring
 // stiffness k within 2% of the robot file's, with 2^14-count quantization of
 // the joint angles and torque noise of 1% of its RMS, along the tension
 // excitation identification/excitations/xjoint2.exc (tensions within

@@ -1,4 +1,4 @@
-// Acceptance 2 of the Puma issue: the firmware's allocation-free C RNE equals
+// The firmware's allocation-free C RNE equals
 // the host library's rne (two independent implementations reading the same
 // robot file) to 1e-9 on 1,000 seeded random states, with and without the
 // drive terms; the inertia matrices agree too.
