@@ -78,16 +78,16 @@ deps:
 
 # The main job: the paper scenarios end to end over LCM, logged and analysed.
 run: deps
-	@$(MAKE) --no-print-directory -j$(JOBS) all
+	@$(MAKE) --no-print-directory all
 	$(PY) host/tools/run_main.py --build $(BUILD) --out $(OUT)
 
 test: deps
-	@$(MAKE) --no-print-directory -j$(JOBS) all tests
+	@$(MAKE) --no-print-directory all tests
 	$(PY) tests/run_tests.py --build $(BUILD)
 
 # The edit-compile-test loop: the unit tests and the closed loops over LCM.
 check: deps
-	@$(MAKE) --no-print-directory -j$(JOBS) all tests
+	@$(MAKE) --no-print-directory all tests
 	$(PY) tests/run_tests.py --build $(BUILD) --check
 
 # Hardware in the loop over a real vcan interface, in a VM where the kernel has
@@ -97,7 +97,7 @@ hil: deps
 	@$(MAKE) --no-print-directory hil-vm-test
 
 bench: deps
-	@$(MAKE) --no-print-directory -j$(JOBS) all
+	@$(MAKE) --no-print-directory all
 	$(PY) host/tools/bench.py --build $(BUILD) --out $(OUT)
 
 clean:

@@ -67,7 +67,7 @@ mcu: $(MCU_IMAGES)
 # The budgets table of docs/mcu.md: the three robots on the M7 and the M4F.
 .PHONY: mcu-budgets
 mcu-budgets: deps
-	@$(MAKE) --no-print-directory -j$(JOBS) all mcu
+	@$(MAKE) --no-print-directory all mcu
 	$(PY) host/tools/mcu_budgets.py --build $(BUILD) --json $(BUILD)/mcu/budgets.json
 
 TEST_BINS += $(MCU_IMAGES)

@@ -6,5 +6,5 @@ SOAK_SECONDS ?= 600
 SOAK_ARGS    ?=
 
 soak: deps
-	@$(MAKE) --no-print-directory -j$(JOBS) $(BIN)/rcs-fw $(BIN)/rcs-sim
+	@$(MAKE) --no-print-directory $(BIN)/rcs-fw $(BIN)/rcs-sim
 	$(PY) host/tools/soak.py --build $(BUILD) --seconds $(SOAK_SECONDS) --out $(OUT)/soak $(SOAK_ARGS)
