@@ -8,60 +8,10 @@
 #include <sstream>
 #include <stdexcept>
 
+#include "rcs/dbc.hpp"
 #include "rcs_ident/output.hpp"
 
 namespace rcs_ident {
-
-std::map<uint32_t, DbcMessage> parse_dbc(const std::string& text, const std::string& name) {
-  std::map<uint32_t, DbcMessage> db;
-  std::istringstream in(text);
-  DbcMessage* cur = nullptr;
-  int lineno = 0;
-  for (std::string line; std::getline(in, line);) {
-    ++lineno;
-    std::istringstream ls(line);
-    std::string tag;
-    ls >> tag;
-    if (tag == "BO_") {
-      DbcMessage m;
-      std::string nm;
-      ls >> m.id >> nm >> m.length;
-      if (!ls || nm.empty() || nm.back() != ':')
-        throw std::runtime_error(name + ":" + std::to_string(lineno) + ": malformed BO_ line");
-      m.name = nm.substr(0, nm.size() - 1);
-      cur = &(db[m.id] = m);
-    } else if (tag == "SG_") {
-      if (!cur) throw std::runtime_error(name + ":" + std::to_string(lineno) + ": SG_ outside a BO_");
-      // SG_ NAME : start|len@order sign (factor,offset) [min|max] "unit" receivers
-      DbcSignal s;
-      std::string colon, layout, scale;
-      ls >> s.name >> colon >> layout >> scale;
-      int order = 1;
-      char sign = '+';
-      if (colon != ":" || std::sscanf(layout.c_str(), "%d|%d@%d%c", &s.start, &s.length, &order, &sign) != 4 ||
-          std::sscanf(scale.c_str(), "(%lf,%lf)", &s.factor, &s.offset) != 2 || s.length < 1 || s.length > 64)
-        throw std::runtime_error(name + ":" + std::to_string(lineno) + ": malformed SG_ line");
-      if (order != 1)
-        throw std::runtime_error(name + ":" + std::to_string(lineno) + ": big-endian (@0) signals are not read");
-      s.is_signed = sign == '-';
-      cur->signals.push_back(s);
-    }
-  }
-  if (db.empty()) throw std::runtime_error(name + ": no BO_ messages (not a DBC file?)");
-  return db;
-}
-
-double decode_signal(const DbcSignal& s, const std::vector<uint8_t>& data) {
-  uint64_t raw = 0;
-  for (int b = 0; b < s.length; ++b) {
-    const int bit = s.start + b;
-    if (bit / 8 >= static_cast<int>(data.size())) throw std::runtime_error("signal " + s.name + " beyond the frame's data");
-    raw |= static_cast<uint64_t>((data[static_cast<std::size_t>(bit / 8)] >> (bit % 8)) & 1u) << b;
-  }
-  int64_t v = static_cast<int64_t>(raw);
-  if (s.is_signed && s.length < 64 && (raw >> (s.length - 1)) & 1u) v -= static_cast<int64_t>(1) << s.length;
-  return static_cast<double>(v) * s.factor + s.offset;
-}
 
 namespace {
 
@@ -78,7 +28,7 @@ int joint_of(const std::string& sig, const std::string& base, const std::string&
 }  // namespace
 
 RunLog read_candump(const std::string& path, const std::string& dbc_path, const std::string& robot, int n, double dt) {
-  const auto db = parse_dbc(read_text_file(dbc_path), dbc_path);
+  const rcs::Dbc db = rcs::load_dbc(dbc_path);
   std::string prefix;
   for (char c : robot) prefix += static_cast<char>(std::toupper(static_cast<unsigned char>(c)));
   prefix += "_";
@@ -108,15 +58,16 @@ RunLog read_candump(const std::string& path, const std::string& dbc_path, const 
     if (hex.size() % 2) throw std::runtime_error(path + ":" + std::to_string(lineno) + ": odd data length");
     std::vector<uint8_t> data;
     for (std::size_t i = 0; i < hex.size(); i += 2) data.push_back(static_cast<uint8_t>(std::stoul(hex.substr(i, 2), nullptr, 16)));
-    auto it = db.find(id);
-    if (it == db.end() || it->second.name.rfind(prefix, 0) != 0) continue;
-    const DbcMessage& m = it->second;
+    const rcs::DbcMessage* mp = db.by_id(id);
+    if (!mp || mp->name.rfind(prefix, 0) != 0) continue;
+    const rcs::DbcMessage& m = *mp;
+    const std::map<std::string, double> values = rcs::dbc_decode(m, data.data(), static_cast<int>(data.size()));
     const bool state = m.name.find("_STATE") != std::string::npos, cmd = m.name.find("_CMD") != std::string::npos;
     ++frames;
-    for (const DbcSignal& s : m.signals) {
+    for (const rcs::DbcSignal& s : m.signals) {
       const int j = joint_of(s.name, state ? "Q" : "TAU", m.name);
       if (j < 0 || j >= n) continue;
-      const double v = decode_signal(s, data);
+      const double v = values.at(s.name);
       if (state) {
         q(j) = v;
         qset[j] = true;

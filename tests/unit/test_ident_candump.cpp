@@ -93,6 +93,12 @@ TEST(Candump, BadInputIsAnError) {
     f << state_line(0, 0, 0);
   }
   EXPECT_THROW(read_candump(path, dbc, "arm2", 2), std::runtime_error);  // too short
-  EXPECT_THROW(parse_dbc("BO_ 1 X: 8 N\n SG_ A : 0|8@0+ (1,0) [0|1] \"\" N\n", "t.dbc"), std::runtime_error);
+  const std::string bad_dbc = ident_test::temp_path("big_endian.dbc");
+  {
+    std::ofstream f(bad_dbc);
+    f << "BO_ 1 X: 8 N\n SG_ A : 0|8@0+ (1,0) [0|1] \"\" N\n";
+  }
+  EXPECT_THROW(read_candump(path, bad_dbc, "arm2", 2), std::runtime_error);
+  std::remove(bad_dbc.c_str());
   std::remove(path.c_str());
 }

@@ -1,5 +1,5 @@
 // A run from the CAN bus: a `candump -L` log of the drives' frames decoded
-// with the DBC (firmware/can/rcs.dbc): the state frames' Q (rad) per joint
+// with the DBC (firmware/can/rcs.dbc, read by the simulator's rcs::load_dbc): the state frames' Q (rad) per joint
 // and the command frames' TAU (N m), at the DBC's resolution (1e-5 rad,
 // 0.01 N m in rcs.dbc; the rounding acts as uniform noise of 0.0029 N m RMS
 // on the torque). The frames of the robot are those whose message name starts
@@ -19,23 +19,6 @@
 #include "rcs_ident/signals.hpp"
 
 namespace rcs_ident {
-
-struct DbcSignal {
-  std::string name;
-  int start = 0, length = 0;
-  bool is_signed = false;
-  double factor = 1, offset = 0;
-};
-
-struct DbcMessage {
-  uint32_t id = 0;
-  std::string name;
-  int length = 0;
-  std::vector<DbcSignal> signals;
-};
-
-std::map<uint32_t, DbcMessage> parse_dbc(const std::string& text, const std::string& name);
-double decode_signal(const DbcSignal& s, const std::vector<uint8_t>& data);
 
 // `robot` as in the robot file (arm2), n joints, dt the control period (s).
 RunLog read_candump(const std::string& path, const std::string& dbc_path, const std::string& robot, int n,
