@@ -42,12 +42,15 @@ plant_phase() {
 FWX="--link-quality-min 0" plant_phase a 300 --good 1000 --silence-ms 400 --bad 1
 plant_phase s 20 --good 500 --silence-ms 700 --bad 0
 
+# B's firmware waits up to 30 s for a state (--lockstep-timeout, default 2 s):
+# the junk burst lands in its queue ahead of the next state, and under TCG on
+# a loaded host working through it has taken longer than 2 s of wall time.
 bin/rcs-logger --quiet /tmp/b.lcmlog &
 LG=$!
 sleep 0.5
 LD_PRELOAD=/hil/heap_probe.so RCS_HEAP_PROBE_OUT=/tmp/heap.txt \
 bin/rcs-fw --robot host/robots/arm2.robot --transport can --iface vcan0 --can fd --controller smc_pi_sat \
-    --gain feasible --alpha 0.1 --C 5 --phi 0.5 --ki 75 --duration 11 2> /tmp/fw_b.txt &
+    --gain feasible --alpha 0.1 --C 5 --phi 0.5 --ki 75 --duration 11 --lockstep-timeout 30 2> /tmp/fw_b.txt &
 FW=$!
 bin/can_inject --mode junk --after-states 5000 --timeout 200 > /tmp/inj_b.json &
 INJ=$!

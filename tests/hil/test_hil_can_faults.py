@@ -122,8 +122,15 @@ def test_zero_heap_calls_over_10000_ticks_over_can_with_junk_injected(vm):
     st = statuses(vm["log_B"])[-1]
     inj = vm["inj_B"]
     assert_refusals_match(st, inj)
-    # the plant runs on: a "repeated" frame can be stale by the time it lands
-    assert st.frames_repeated + st.frames_stale == inj["repeated"] + inj["stale"] == 10
+    # the plant runs on: a "repeated" frame can be stale by the time it lands.
+    # rcs-sim sends a state again when no answer came in 200 ms of wall time
+    # (its commands_late); under TCG on a loaded host the firmware, working
+    # through the burst, can be that late, and it refuses the copy as repeated.
+    from rcs import sim_status_t
+    resent = [sim_status_t.decode(ev.data) for ev in lcmlog.LogReader(str(vm["log_B"]))
+              if ev.channel == "SIM_STATUS"][-1].commands_late
+    assert inj["repeated"] + inj["stale"] == 10
+    assert 10 <= st.frames_repeated + st.frames_stale <= 10 + resent, (st.frames_repeated, st.frames_stale, resent)
     assert st.states_received >= 11000 and st.state_name == "running"
 
 

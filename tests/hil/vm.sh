@@ -343,9 +343,13 @@ cmd_run() {
     t_boot="$(now)"
     local kimg="$KDIR/vmlinuz"
     [ -f "$KDIR/vmlinux" ] && [ "${HIL_KERNEL_IMAGE:-vmlinux}" = vmlinux ] && kimg="$KDIR/vmlinux"
+    # clocksource=tsc: under TCG the guest picks HPET, and every clock_gettime
+    # becomes a syscall with an emulated MMIO read; the TSC is read in the vDSO
+    # (measured: the Puma 560 lockstep tick over vcan, firmware compute p50
+    # 4.3 -> 2.2 ms). tsc=reliable: no watchdog against the slow HPET.
     local -a qemu=("$QEMU" -machine pc,accel=tcg -cpu max -smp "$smp" -m "$mem"
         -kernel "$kimg" -initrd "$run/initrd"
-        -append "console=ttyS0 rdinit=/init panic=-1 quiet loglevel=3 mitigations=off"
+        -append "console=ttyS0 rdinit=/init panic=-1 quiet loglevel=3 mitigations=off clocksource=tsc tsc=reliable"
         -display none -monitor none -serial stdio -no-reboot -nodefaults -net none)
     if [ "$verbose" = 1 ]; then
         timeout --kill-after=5 "$timeout" "${qemu[@]}" </dev/null 2>"$run/qemu.err" | tee "$log" >&2 || rc=$?

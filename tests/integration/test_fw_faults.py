@@ -194,13 +194,23 @@ def test_stale_state_safe_ramp_latch_and_reset(fw_factory):
     assert mid.resets_refused == 1 and mid.resets_accepted == 0
     # the condition is gone: accepted. Sent amid fresh states (20 ticks in):
     # the statuses() above took milliseconds without a state, and a reset
-    # then is (rightly) refused, the last tick having had no fresh state
-    fw.play(1400, extra=lambda k: [("CTRL_RESET", reset_msg(fw.seq))] if k == 20 else [])   # outlasts the 2 s
+    # then is (rightly) refused, the last tick having had no fresh state.
+    # A loaded machine can stall this Python plant for a tick just as well,
+    # so the reset is sent again every 100 ticks until a status shows it
+    # accepted; each one sent is counted as accepted or refused.
+    sent = []
+
+    def reset_until_accepted(k):
+        if k % 100 == 20 and not any(s.resets_accepted for s in fw.statuses()):
+            sent.append(k)
+            return [("CTRL_RESET", reset_msg(fw.seq))]
+        return []
+    fw.play(1400, extra=reset_until_accepted)     # outlasts the 2 s
     rc = fw.finish()
     assert rc == 0, fw.stderr
     st = fw.statuses()[-1]
     assert st.state_name == "running" and st.fault_reason == ""
-    assert st.resets_accepted == 1 and st.resets_refused == 1
+    assert st.resets_accepted == 1 and st.resets_refused == 1 + len(sent) - 1, (sent, st.resets_refused)
     seq = fw.sequence()
     assert seq[:3] == ["init", "armed", "running"] and seq[3:] == ["fault", "armed", "running"], seq
     # the ramp: from the last torque command to zero in 100 ticks, no damping on bridged ticks

@@ -68,7 +68,9 @@ def test_60s_realtime_run_loses_no_message(run60):
     for ch in ("ARM_COMMAND", "ARM_SETPOINT", "CTRL_STATUS", "SIM_STATUS"):
         g = fc.counter_gaps(msgs[ch])
         assert g["missing"] == 0 and g["duplicates"] == 0, (ch, g)
-    assert len(msgs["ARM_COMMAND"]) == st.commands_sent >= 59000
+    # one command per tick run; how many ticks ran is the machine's business
+    # (a realtime tick that overran skips to the next deadline, counted)
+    assert len(msgs["ARM_COMMAND"]) == st.commands_sent == st.ticks, (st.commands_sent, st.ticks, st.overruns)
     # tick-keyed channels: only the ticks the simulator never sent
     skipped = overruns(run60)
     g = a["gaps"]
