@@ -69,3 +69,14 @@ $(HOST_LOGGER): $(OBJ)/host/logger/main.o
 	$(CC) $(LDFLAGS) $^ $(LCM_LIBS) -o $@
 
 ALL_TARGETS += $(HOST_LOGGER)
+
+# rcs-run: one scenario file (host/scenarios) run end to end, logged and
+# analysed (host/tools/rcs_run.py); a launcher that names this checkout and build.
+HOST_RUN := $(BIN)/rcs-run
+
+$(HOST_RUN): host/rules.mk
+	@mkdir -p $(dir $@)
+	@printf '#!/bin/sh\nexec %s %s --build %s "$$@"\n' '$(PY)' '$(abspath host/tools/rcs_run.py)' '$(abspath $(BUILD))' > $@
+	@chmod +x $@
+
+ALL_TARGETS += $(HOST_RUN)

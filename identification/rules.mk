@@ -27,5 +27,5 @@ ALL_TARGETS += $(IDENT_LIB) $(IDENT_BIN)
 
 # Identification from the CAN bus of a HIL VM run (about 6 min; not in `make test`).
 .PHONY: ident-can
-ident-can: $(IDENT_BIN) $(BIN)/rcs-fw $(BIN)/rcs-sim $(BIN)/rcs-logger
+ident-can: $(IDENT_BIN) $(BIN)/rcs-fw $(BIN)/rcs-sim $(BIN)/rcs-logger $(BIN)/rcs-run
 	RCS_BUILD=$(abspath $(BUILD)) HIL_CACHE=$(abspath $(BUILD))/hil $(PY) -m pytest -q -s -p no:cacheprovider tests/hil/ident_can_check.py

@@ -9,29 +9,16 @@ import time
 from pathlib import Path
 
 import lcmnet
+import scenarios
+from scenarios import excitation_eval, read_excitation  # noqa: F401 (part of this module's API)
 
 ROOT = Path(__file__).resolve().parents[2]
 _counter = itertools.count()
-
-# The paper's Section 4 scenario (SMC paper): truth payload, disturbance
-# d_i = 0.5 sin(20 t), start on the trajectory at the IK of (0, 0.3).
-ARM2_PAPER_SIM = ["--payload-mass", "0.147", "--payload-inertia", "0.0005",
-                  "--disturbance", "0.5,20", "--start-xy", "0,0.3", "--elbow", "pos"]
-ARM2_PAPER_FW = ["--alpha", "0.1", "--C", "5,5", "--phi", "0.5,0.5", "--ki", "75,75",
-                 "--from-xy", "0,0.3", "--to-xy", "0.3554,0", "--elbow", "pos", "--tf", "3"]
-
 
 # A lockstep run publishes ~30,000 messages/s; with the kernel's default
 # 208 KiB UDP receive buffer lcm-logger loses some when the CPUs are busy.
 RECV_BUF_BYTES = 4194304
 LOCKSTEP_NICE = 10
-
-
-# The Puma 560 tracking scenario: jtraj(qz, qr) in 2 s, held 1 s,
-# with a 2 kg payload at the flange that the firmware's model does not know.
-PUMA_SIM = ["--payload-mass", "2", "--start-pose", "qz"]
-PUMA_FW = ["--from-pose", "qz", "--to-pose", "qr", "--tf", "2"]
-PUMA_CONTROLLERS = {"smc_pi_sat": ["--C", "10", "--phi", "0.05", "--ki", "20"], "ctc": ["--kp", "400", "--kd", "40"]}
 
 
 def lcm_url():
@@ -113,6 +100,28 @@ def wait_announced(url_or_listener, fw, timeout_s=30.0):
         listener.close()
 
 
+def commands(fw_args, sim_args, build, duration_s, clock, robot, url, fw_cmd_prefix=None):
+    """(rcs-fw command, rcs-sim command) of a run: the robot, clock, duration
+    and LCM URL, then the scenario's options (a later option wins)."""
+    common = ["--robot", robot, "--clock", clock, "--duration", str(duration_s), "--lcm-url", url]
+    fw_cmd = list(fw_cmd_prefix or [str(Path(build) / "bin/rcs-fw")]) + common + list(fw_args)
+    sim_cmd = [str(Path(build) / "bin/rcs-sim")] + common + list(sim_args)
+    return fw_cmd, sim_cmd
+
+
+def _stop(procs, sig=signal.SIGTERM, timeout_s=5):
+    """Stops the programs still running: sig, then SIGKILL after timeout_s."""
+    for p in procs:
+        if p.poll() is None:
+            p.send_signal(sig)
+    for p in procs:
+        try:
+            p.wait(timeout=timeout_s)
+        except subprocess.TimeoutExpired:
+            p.kill()
+            p.wait()
+
+
 def run(log_path, fw_args, sim_args, build="build", duration_s=4.0, clock="lockstep",
         robot="host/robots/arm2.robot", fw_env=None, timeout_s=120, url=None, rt_priority=None, fw_cmd_prefix=None):
     """Returns a dict with the exit codes and stderr of both programs and the log path.
@@ -120,7 +129,8 @@ def run(log_path, fw_args, sim_args, build="build", duration_s=4.0, clock="locks
     priority (realtime runs on a shared machine; None: normal scheduling).
     fw_cmd_prefix: the controller's program and its own arguments instead of
     rcs-fw (rcs-mcu --image ELF: the firmware image on an emulated MCU); it
-    takes rcs-fw's options."""
+    takes rcs-fw's options. Whatever happens (an error, Ctrl-C), no program
+    of the run is left running."""
     build = Path(build) if Path(build).is_absolute() else ROOT / build
     log_path = Path(log_path)
     log_path.parent.mkdir(parents=True, exist_ok=True)
@@ -134,16 +144,14 @@ def run(log_path, fw_args, sim_args, build="build", duration_s=4.0, clock="locks
     rcs_logger = build / "bin/rcs-logger"
     logger_cmd = ([str(rcs_logger), "--quiet", "--lcm-url", url, str(log_path)] if rcs_logger.exists()
                   else ["lcm-logger", "-q", "-f", "--lcm-url", url, str(log_path)])
+    fw_cmd, sim_cmd = commands(fw_args, sim_args, build, duration_s, clock, robot, url, fw_cmd_prefix)
     rt = _realtime_priority(rt_priority) if rt_priority else None
+    programs = []
     logger = subprocess.Popen(logger_cmd, preexec_fn=rt,
                               env=env, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE)
     try:
         if not _wait_logger(url, log_path, 10.0):
             raise RunError(f"{logger_cmd[0]} did not start (nothing logged after 10 s)")
-        fw_cmd = list(fw_cmd_prefix or [str(build / "bin/rcs-fw")]) + ["--robot", robot, "--clock", clock,
-                  "--duration", str(duration_s), "--lcm-url", url] + list(fw_args)
-        sim_cmd = [str(build / "bin/rcs-sim"), "--robot", robot, "--clock", clock,
-                   "--duration", str(duration_s), "--lcm-url", url] + list(sim_args)
         # Lockstep runs as fast as the CPUs allow; at a lower priority than the
         # logger, so a busy machine slows the run down instead of starving
         # lcm-logger (whose socket then drops messages).
@@ -151,9 +159,11 @@ def run(log_path, fw_args, sim_args, build="build", duration_s=4.0, clock="locks
         listener = lcmnet.Peer(url)
         fw = subprocess.Popen(fw_cmd, env=dict(env, **(fw_env or {})), preexec_fn=lower,
                               stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+        programs.append(fw)
         wait_announced(listener, fw, ANNOUNCE_TIMEOUT_S)   # the plant starts once the firmware listens
         sim = subprocess.Popen(sim_cmd, env=env, preexec_fn=lower,
                                stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+        programs.append(sim)
         try:
             sim_out, sim_err = sim.communicate(timeout=timeout_s)
             if sim.returncode != 0 and fw.poll() is None:
@@ -165,101 +175,58 @@ def run(log_path, fw_args, sim_args, build="build", duration_s=4.0, clock="locks
             raise RunError(f"scenario timed out after {timeout_s} s: {' '.join(fw_cmd)}")
         time.sleep(0.3)   # the logger flushes every 100 ms
     finally:
-        logger.send_signal(signal.SIGINT)
-        try:
-            logger.wait(timeout=5)
-        except subprocess.TimeoutExpired:
-            logger.kill()
+        _stop(programs)
+        _stop([logger], signal.SIGINT)
     return {"log": str(log_path), "url": url, "fw_rc": fw.returncode, "sim_rc": sim.returncode,
             "fw_stderr": fw_err, "sim_stderr": sim_err, "fw_cmd": fw_cmd, "sim_cmd": sim_cmd}
 
 
-def run_arm2_paper(log_path, controller, gain, build="build", clock="lockstep", duration_s=4.0,
+def run_scenario(log_path, scn, build="build", fw_extra=(), sim_extra=(), overrides=(), **kw):
+    """One run of a scenario file (host/scenarios/NAME.toml, a name, a path or a
+    scenarios.Scenario) with `section.key=value` overrides; kw: run()'s
+    keyword arguments, over the file's robot, duration and clock."""
+    scn = scn if isinstance(scn, scenarios.Scenario) else scenarios.load(scn, overrides)
+    args = scn.run_kwargs()
+    args.update({k: v for k, v in kw.items() if v is not None})
+    return run(log_path, scn.fw_args() + list(fw_extra), scn.sim_args() + list(sim_extra), build=build, **args)
+
+
+def run_arm2_paper(log_path, controller, gain, build="build", clock=None, duration_s=None,
                    fw_extra=(), sim_extra=(), fw_env=None, timeout_s=120, fw_cmd_prefix=None):
-    """The Section 4 scenario with one controller (smc_sgn, smc_sat, smc_pi_sat) and gain."""
-    fw_args = ARM2_PAPER_FW + ["--controller", controller, "--gain", gain] + list(fw_extra)
-    return run(log_path, fw_args, ARM2_PAPER_SIM + list(sim_extra), build=build,
-               duration_s=duration_s, clock=clock, fw_env=fw_env, timeout_s=timeout_s, fw_cmd_prefix=fw_cmd_prefix)
+    """The Section 4 scenario (arm2_pi_sat) with one controller (smc_sgn, smc_sat, smc_pi_sat) and gain."""
+    return run_scenario(log_path, "arm2_pi_sat", build, fw_extra, sim_extra,
+                        [f"firmware.controller={controller}", f"firmware.gain={gain}"], clock=clock,
+                        duration_s=duration_s, fw_env=fw_env, timeout_s=timeout_s, fw_cmd_prefix=fw_cmd_prefix)
 
 
-def run_puma(log_path, controller, build="build", clock="lockstep", duration_s=3.0, fw_extra=(), sim_extra=(),
+def run_puma(log_path, controller, build="build", clock=None, duration_s=None, fw_extra=(), sim_extra=(),
              fw_env=None, timeout_s=120, fw_cmd_prefix=None):
-    """The Puma 560 tracking scenario with smc_pi_sat or ctc."""
-    fw_args = PUMA_FW + ["--controller", controller] + PUMA_CONTROLLERS[controller] + list(fw_extra)
-    return run(log_path, fw_args, PUMA_SIM + list(sim_extra), build=build, duration_s=duration_s, clock=clock,
-               robot="host/robots/puma560.robot", fw_env=fw_env, timeout_s=timeout_s, fw_cmd_prefix=fw_cmd_prefix)
+    """The Puma 560 tracking scenario with smc_pi_sat or ctc (puma560_pi_sat, puma560_ctc)."""
+    return run_scenario(log_path, "puma560_" + controller.replace("smc_", ""), build, fw_extra, sim_extra,
+                        clock=clock, duration_s=duration_s, fw_env=fw_env, timeout_s=timeout_s,
+                        fw_cmd_prefix=fw_cmd_prefix)
 
 
-# The tendon robot: computed torque control of one output of the
-# 2-X-joint robot, a smooth (cubic) 20 deg move in 1 s from rest at alpha = 0.
-TENDON_FW = ["--controller", "tendon_ctc", "--from-q", "0", "--to-q", "0.3490658503988659", "--tf", "1",
-             "--kp", "100", "--kd", "20", "--f-min", "10", "--f-max", "60"]
-
-
-def run_tendon(log_path, output, build="build", clock="lockstep", duration_s=2.0, fw_extra=(), sim_extra=(),
+def run_tendon(log_path, output, build="build", clock=None, duration_s=None, fw_extra=(), sim_extra=(),
                fw_env=None, timeout_s=120, fw_cmd_prefix=None):
-    """Computed torque control of alpha1, alpha2 or gamma of the X-joint robot."""
-    return run(log_path, TENDON_FW + ["--output", output] + list(fw_extra), list(sim_extra), build=build,
-               duration_s=duration_s, clock=clock, robot="host/robots/xjoint2.robot", fw_env=fw_env,
-               timeout_s=timeout_s, fw_cmd_prefix=fw_cmd_prefix)
+    """Computed torque control of alpha1, alpha2 or gamma of the X-joint robot (tendon_ctc_alpha2)."""
+    return run_scenario(log_path, "tendon_ctc_alpha2", build, fw_extra, sim_extra, [f"firmware.output={output}"],
+                        clock=clock, duration_s=duration_s, fw_env=fw_env, timeout_s=timeout_s,
+                        fw_cmd_prefix=fw_cmd_prefix)
 
 
-def run_tendon_open_loop(log_path, pulley_radius_m=None, build="build", duration_s=3.0, tensions="20,10"):
-    """The tendon paper's open-loop step (Fig. 2): from rest at alpha = 0 (the
-    equilibrium of [10, 10] N) the tensions step to [20, 10] N at t = 0."""
-    sim = [] if pulley_radius_m is None else ["--pulley-radius", repr(float(pulley_radius_m))]
-    return run(log_path, ["--controller", "tendon_open_loop", "--tensions", tensions], sim, build=build,
-               duration_s=duration_s, robot="host/robots/xjoint2.robot")
+def run_tendon_open_loop(log_path, pulley_radius_m=None, build="build", duration_s=None, tensions=None):
+    """The tendon paper's open-loop step (Fig. 2, tendon_open_loop): from rest at
+    alpha = 0 (the equilibrium of [10, 10] N) the tensions step to [20, 10] N at t = 0."""
+    sets = [] if pulley_radius_m is None else [f"plant.pulley_radius={float(pulley_radius_m)!r}"]
+    sets += [] if tensions is None else [f"firmware.tensions={tensions}"]
+    return run_scenario(log_path, "tendon_open_loop", build, overrides=sets, duration_s=duration_s)
 
 
 # Excitation runs for parameter identification: the firmware plays a
 # Fourier excitation (host/robots/*.exc, --trajectory fourier) and the
-# simulator starts at rest at its q(0), with sensors and friction as asked.
-def read_excitation(path):
-    """The .exc file as a dict (the robot-file syntax: `key = number`,
-    `key = [..]`, `key = word`, `#` comments); a/b as per-series lists."""
-    d = {}
-    for line_no, line in enumerate(Path(path).read_text().splitlines(), 1):
-        line = line.split("#", 1)[0].strip()
-        if not line:
-            continue
-        key, sep, val = (s.strip() for s in line.partition("="))
-        if not sep or not key:
-            raise ValueError(f"{path}:{line_no}: expected key = value")
-        if val.startswith("["):
-            d[key] = [float(x) for x in val.strip("[]").split(",") if x.strip()]
-        else:
-            try:
-                d[key] = float(val)
-            except ValueError:
-                d[key] = val
-    n, h = int(d["num_joints"]), int(d["harmonics"])
-    for k in ("fourier_a", "fourier_b"):
-        if len(d[k]) != n * h:
-            raise ValueError(f"{path}: {k} has {len(d[k])} values, expected {n * h}")
-    d["a"] = [d["fourier_a"][j * h:(j + 1) * h] for j in range(n)]
-    d["b"] = [d["fourier_b"][j * h:(j + 1) * h] for j in range(n)]
-    return d
-
-
-def excitation_eval(exc, t_s):
-    """(q, qd, qdd) of the series at time t_s (lists, one entry per series)."""
-    import math
-    wf = 2 * math.pi * exc["base_frequency_hz"]
-    q, qd, qdd = [], [], []
-    for j, (a, b) in enumerate(zip(exc["a"], exc["b"])):
-        x, v, acc = exc["q0"][j], 0.0, 0.0
-        for l, (al, bl) in enumerate(zip(a, b), 1):
-            s, c = math.sin(l * wf * t_s), math.cos(l * wf * t_s)
-            x += (al * s - bl * c) / (l * wf)
-            v += al * c + bl * s
-            acc += l * wf * (bl * c - al * s)
-        q.append(x)
-        qd.append(v)
-        qdd.append(acc)
-    return q, qd, qdd
-
-
+# simulator starts at rest at its q(0), with sensors and friction as asked
+# (host/scenarios/excite_ROBOT.toml, ident_*.toml).
 def excitation_start(path):
     """q(0) of a joint excitation (where the plant must start, at rest)."""
     return excitation_eval(read_excitation(path), 0.0)[0]
@@ -269,13 +236,15 @@ def excitation_period_s(path):
     return 1.0 / read_excitation(path)["base_frequency_hz"]
 
 
+def _excitation_controller(robot):
+    """rcs-fw's controller options for tracking an excitation (excite_ROBOT.toml
+    without its trajectory, which run_excitation names)."""
+    fw = scenarios.load(f"excite_{robot}").section("firmware")
+    return scenarios.options({k: v for k, v in fw.items() if k not in ("trajectory", "excitation", "cycles")})
+
+
 # Controller settings for tracking an excitation, per robot file name.
-EXCITATION_FW = {
-    "arm2": ["--controller", "smc_pi_sat", "--C", "5,5", "--phi", "0.5,0.5", "--ki", "75,75"],
-    # PI-sat tracks the excitation to ~4e-4 rad; ctc's model lacks the toolbox friction (~1e-2 rad)
-    "puma560": ["--controller", "smc_pi_sat", "--C", "10", "--phi", "0.05", "--ki", "20"],
-    "xjoint2": ["--controller", "tendon_open_loop"],
-}
+EXCITATION_FW = {robot: _excitation_controller(robot) for robot in ("arm2", "puma560", "xjoint2")}
 
 
 def run_excitation(log_path, excitation, robot="host/robots/arm2.robot", cycles=1, duration_s=None,
@@ -304,11 +273,10 @@ def run_excitation(log_path, excitation, robot="host/robots/arm2.robot", cycles=
 
 # `make ident-record`: the identification logs, each a training run and a
 # held-out validation run (another excitation and another noise seed).
-ARM2_IDENT_SIM = ["--viscous", "0.005,0.003", "--coulomb", "0.02,0.01", "--encoder-counts", "16384",
-                  "--tau-noise-nm", "0.01"]
-ARM2_PAYLOAD_SIM = ["--payload-mass", "0.147", "--payload-inertia", "0.0005"]
-PUMA_IDENT_SIM = ["--friction", "toolbox", "--encoder-counts", "16384", "--tau-noise-nm", "0.2,0.2,0.2,0.05,0.05,0.05"]
-TENDON_IDENT_SIM = ["--q-noise-rad", "1e-4", "--qd-noise-rad-s", "1e-3", "--tau-noise-nm", "1e-4"]
+ARM2_IDENT_SIM = scenarios.options(scenarios.load("ident_arm2").section("plant"))
+ARM2_PAYLOAD_SIM = scenarios.options(scenarios.load("ident_arm2_payload").section("plant"))[len(ARM2_IDENT_SIM):]
+PUMA_IDENT_SIM = scenarios.options(scenarios.load("ident_puma560").section("plant"))
+TENDON_IDENT_SIM = scenarios.options(scenarios.load("ident_xjoint2").section("plant"))
 IDENT_RUNS = [
     # name, robot, excitation, cycles, sim options
     ("arm2", "arm2", "arm2_excitation", 2, ARM2_IDENT_SIM),

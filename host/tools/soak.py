@@ -25,9 +25,12 @@ from pathlib import Path
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 import lcmnet  # noqa: E402
 import scenario  # noqa: E402
+import scenarios  # noqa: E402
 
 
 SIM_RT_PRIORITY = 70          # below the firmware's 80
+# The scenario of the soak, at the realtime clock (host/scenarios).
+SCENARIO = "arm2_pi_sat"
 
 
 def machine():
@@ -122,11 +125,11 @@ def run(build, seconds, out, rt=True, cpu=None):
     if timing.exists():
         timing.unlink()
     url = scenario.lcm_url()
-    robot = str(scenario.ROOT / "host/robots/arm2.robot")
+    scn = scenarios.load(SCENARIO)
+    robot = scn.robot_file()
     info = machine()
     fw_cmd = [str(build / "bin/rcs-fw"), "--robot", robot, "--clock", "realtime", "--duration", str(seconds),
-              "--lcm-url", url, "--timing-out", str(timing)] + scenario.ARM2_PAPER_FW + \
-             ["--controller", "smc_pi_sat", "--gain", "feasible"]
+              "--lcm-url", url, "--timing-out", str(timing)] + scn.fw_args()
     # the soak measures the distribution: overruns are counted, not a fault
     fw_cmd += ["--overrun-budget", "-1"]
     if rt:
@@ -134,7 +137,7 @@ def run(build, seconds, out, rt=True, cpu=None):
     if cpu is not None:
         fw_cmd += ["--cpu", str(cpu)]
     sim_cmd = [str(build / "bin/rcs-sim"), "--robot", robot, "--clock", "realtime", "--duration", str(seconds),
-               "--lcm-url", url] + scenario.ARM2_PAPER_SIM
+               "--lcm-url", url] + scn.sim_args()
     listener = lcmnet.Peer(url)
     fw = subprocess.Popen(fw_cmd, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
     scenario.wait_announced(listener, fw)

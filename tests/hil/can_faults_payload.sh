@@ -11,8 +11,12 @@
 # B: the 2-link closed loop with rcs-sim for 11 s (lockstep) under the
 #    LD_PRELOAD heap probe, can_inject joining it with the same bad frames
 #    and burst after 5,000 states.
+# The firmware and the plant are the shell functions fw and sim of
+# /hil/scenario.sh (the 11 s arm2_pi_sat scenario over vcan0, written by the
+# test from host/scenarios); A and S take fw with the realtime clock.
 set -e
 cd /hil
+. /hil/scenario.sh
 export LCM_DEFAULT_URL="udpm://239.255.76.67:7667?ttl=0&recv_buf_size=4194304"
 # the logger keeps every message only if the kernel grants its receive buffer
 echo 4194304 > /proc/sys/net/core/rmem_max
@@ -24,8 +28,7 @@ plant_phase() {
     bin/rcs-logger --quiet /tmp/$name.lcmlog &
     LG=$!
     sleep 0.5
-    bin/rcs-fw --robot host/robots/arm2.robot --transport can --iface vcan0 --can fd --clock realtime \
-        --controller smc_pi_sat --gain feasible --duration 10 --wait-state 10 --stale-ticks $stale ${FWX:-} 2> /tmp/fw_$name.txt &
+    fw --clock realtime --duration 10 --wait-state 10 --stale-ticks $stale ${FWX:-} 2> /tmp/fw_$name.txt &
     FW=$!
     sleep 0.5
     bin/can_inject --mode plant "$@" > /tmp/inj_$name.json
@@ -45,15 +48,12 @@ plant_phase s 20 --good 500 --silence-ms 700 --bad 0
 bin/rcs-logger --quiet /tmp/b.lcmlog &
 LG=$!
 sleep 0.5
-LD_PRELOAD=/hil/heap_probe.so RCS_HEAP_PROBE_OUT=/tmp/heap.txt \
-bin/rcs-fw --robot host/robots/arm2.robot --transport can --iface vcan0 --can fd --controller smc_pi_sat \
-    --gain feasible --alpha 0.1 --C 5 --phi 0.5 --ki 75 --duration 11 2> /tmp/fw_b.txt &
+(export LD_PRELOAD=/hil/heap_probe.so RCS_HEAP_PROBE_OUT=/tmp/heap.txt; fw) 2> /tmp/fw_b.txt &
 FW=$!
 bin/can_inject --mode junk --after-states 5000 --timeout 200 > /tmp/inj_b.json &
 INJ=$!
 sleep 0.5
-bin/rcs-sim --robot host/robots/arm2.robot --transport can --iface vcan0 --can fd --dbc rcs.dbc \
-    --payload-mass 0.147 --payload-inertia 0.0005 --disturbance 0.5,20 --duration 11 --quiet
+sim --quiet
 rc=0; wait $FW || rc=$?; echo fw_b_rc=$rc
 wait $INJ || true
 sleep 0.3

@@ -1,17 +1,14 @@
 """Identification from the CAN bus (`make ident-can`, about 6 min: not in
 `make test`): the arm2 training excitation with the payload and friction of
 `make ident-record` runs in the HIL VM with firmware and simulator over vcan0
-(CAN FD frames of rcs.dbc; tests/hil/arm2_can_ident_payload.sh); rcs-ident
+(CAN FD frames of rcs.dbc; `rcs-run --vm ident_arm2_can`); rcs-ident
 identifies the payload and friction from the `candump -L` of the bus
 (--candump --dbc: q at 1e-5 rad, the commanded torque at 0.01 N m, i.e. a
 uniform rounding of 0.0029 N m RMS) and from the same run's LCM log (ARM_TRUTH:
 exact q and applied torque). The two must agree within 3 combined standard
 deviations per parameter (the DBC's rounding enters as noise, not as bias),
 and the payload mass within 1 % of the simulator's."""
-import base64
-import gzip
 import json
-import re
 import subprocess
 import sys
 from pathlib import Path
@@ -30,17 +27,13 @@ def identify(args, out):
 
 
 def test_payload_from_the_bus_matches_the_lcm_log(tmp_path):
-    cmd = [str(ROOT / "tests/hil/vm.sh"), "run", "--payload", str(ROOT / "tests/hil/arm2_can_ident_payload.sh"),
-           "--bin", str(BUILD / "bin/rcs-fw"), "--bin", str(BUILD / "bin/rcs-sim"), "--bin", str(BUILD / "bin/rcs-logger"),
-           "--bin", "/usr/bin/candump", "--file", f"{ROOT / 'host/robots'}:/hil/host/robots",
-           "--file", f"{ROOT / 'firmware/can/rcs.dbc'}:/hil/rcs.dbc", "--timeout", "400"]
-    p = subprocess.run(cmd, capture_output=True, text=True, env=ENV, timeout=900)
+    out = tmp_path / "run"
+    p = subprocess.run([str(BUILD / "bin/rcs-run"), "ident_arm2_can", "--vm", "--no-plots", "--out", str(out)],
+                       capture_output=True, text=True, env=ENV, timeout=900)
     assert p.returncode == 0, p.stdout[-3000:] + p.stderr[-3000:]
-    assert "fw_rc=0" in p.stdout
-    for tag, name in (("LOG", "run.lcmlog"), ("CANDUMP", "can.log")):
-        m = re.search(rf"{tag}-BEGIN\n(.*?)\n{tag}-END", p.stdout, re.S)
-        assert m, f"no {tag} came back from the VM"
-        (tmp_path / name).write_bytes(gzip.decompress(base64.b64decode(m.group(1))))
+    for name in ("run.lcmlog", "candump.log"):
+        assert (out / name).exists(), f"no {name} came back from the VM"
+        (tmp_path / name).write_bytes((out / name).read_bytes())
     can = identify(["--candump", str(tmp_path / "can.log"), "--dbc", str(ROOT / "firmware/can/rcs.dbc")], tmp_path / "can")
     lcm = identify(["--log", str(tmp_path / "run.lcmlog"), "--state-channel", "ARM_TRUTH"], tmp_path / "lcm")
     for k in ("m_t", "J_t", "fv1", "fc1", "fv2", "fc2"):

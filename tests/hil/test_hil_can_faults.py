@@ -29,6 +29,8 @@ sys.path.insert(0, str(ROOT / "host" / "tools"))
 sys.path.insert(0, str(BUILD / "gen/py"))
 import analyze_run  # noqa: E402
 import lcmlog  # noqa: E402
+import rcs_run  # noqa: E402
+import scenarios  # noqa: E402
 
 
 def block(out, name):
@@ -43,15 +45,21 @@ def statuses(path):
             if ev.channel == "CTRL_STATUS"]
 
 
+# The closed loop of phase B (and the firmware of A and S): 11 s of arm2_pi_sat.
+SCENARIO = ("arm2_pi_sat", ["duration_s=11"])
+
+
 @pytest.fixture(scope="module")
 def vm(tmp_path_factory):
     d = tmp_path_factory.mktemp("can_faults")
+    (d / "scenario.sh").write_text(rcs_run.vm_script(scenarios.load(*SCENARIO)))
     cmd = [str(ROOT / "tests/hil/vm.sh"), "run", "--payload", str(ROOT / "tests/hil/can_faults_payload.sh"),
            "--bin", str(BUILD / "bin/rcs-fw"), "--bin", str(BUILD / "bin/rcs-sim"), "--bin", str(BUILD / "bin/rcs-logger"),
            "--bin", str(BUILD / "hil/bin/can_inject"),
            "--file", f"{BUILD / 'lib/heap_probe.so'}:/hil/heap_probe.so",
            "--file", f"{ROOT / 'host/robots'}:/hil/host/robots",
-           "--file", f"{ROOT / 'firmware/can/rcs.dbc'}:/hil/rcs.dbc", "--timeout", "200", "--smp", "2"]
+           "--file", f"{ROOT / 'firmware/can/rcs.dbc'}:/hil/rcs.dbc", "--file", f"{d / 'scenario.sh'}:/hil/scenario.sh",
+           "--timeout", "200", "--smp", "2"]
     p = subprocess.run(cmd, capture_output=True, text=True, env=ENV, timeout=300)
     assert p.returncode == 0, p.stdout[-3000:] + p.stderr[-3000:]
     out = p.stdout

@@ -1,9 +1,8 @@
-"""The 2-link seed scenario (PI-sat) over a real
-vcan interface, inside the HIL VM, matches its LCM run (|e| at t = 2 s within
-2x per joint, the same fault-free outcome); the Puma tracking run over vcan
-fits the bus budget rcs-busload reports for its frame set and passes."""
-import base64
-import gzip
+"""The 2-link seed scenario (arm2_pi_sat) over a real vcan interface, inside
+the HIL VM (`rcs-run --vm`), matches its LCM run (|e| at t = 2 s within 2x per
+joint, the same fault-free outcome); the Puma tracking run over vcan
+(puma560_pi_sat) fits the bus budget rcs-busload reports for its frame set
+and passes."""
 import re
 import subprocess
 import sys
@@ -17,22 +16,14 @@ import scenario  # noqa: E402
 from test_vm_smoke import BUILD, ENV  # noqa: E402
 
 
-def run_in_vm(tmp_path, payload="arm2_can_payload.sh", extra=()):
-    cmd = [str(ROOT / "tests/hil/vm.sh"), "run", "--payload", str(ROOT / "tests/hil" / payload),
-           "--bin", str(BUILD / "bin/rcs-fw"), "--bin", str(BUILD / "bin/rcs-sim"), "--bin", str(BUILD / "bin/rcs-logger"),
-           *extra,
-           "--file", f"{ROOT / 'host/robots'}:/hil/host/robots", "--file", f"{ROOT / 'firmware/can/rcs.dbc'}:/hil/rcs.dbc",
-           "--timeout", "150"]
-    p = subprocess.run(cmd, capture_output=True, text=True, env=ENV, timeout=240)
+def run_in_vm(tmp_path, name):
+    """`rcs-run --vm NAME`: the scenario over CAN FD on the VM's vcan0; its output folder."""
+    out = tmp_path / name
+    p = subprocess.run([str(BUILD / "bin/rcs-run"), name, "--vm", "--no-plots", "--out", str(out)],
+                       capture_output=True, text=True, env=ENV, timeout=400)
     assert p.returncode == 0, p.stdout[-3000:] + p.stderr[-3000:]
-    m = re.search(r"LOG-BEGIN\n(.*?)\nLOG-END", p.stdout, re.S)
-    assert m, "no log came back from the VM:\n" + p.stdout[-2000:]
-    log = tmp_path / (payload.split("_")[0] + "_vcan.lcmlog")
-    log.write_bytes(gzip.decompress(base64.b64decode(m.group(1))))
-    c = re.search(r"CANDUMP-BEGIN\n(.*?)\nCANDUMP-END", p.stdout, re.S)
-    if c:
-        (tmp_path / "candump.log").write_bytes(gzip.decompress(base64.b64decode(c.group(1))))
-    return log
+    assert (out / "run.lcmlog").exists(), "no log came back from the VM:\n" + p.stdout[-2000:]
+    return out
 
 
 def candump_frames(dump, out):
@@ -58,7 +49,8 @@ def candump_frames(dump, out):
 
 def test_pi_sat_over_vcan_matches_its_lcm_run(tmp_path):
     import json
-    log = run_in_vm(tmp_path, extra=("--bin", "/usr/bin/candump"))
+    out = run_in_vm(tmp_path, "arm2_pi_sat")
+    log = out / "run.lcmlog"
     can = analyze_run.analyze_log(str(log))
     res = scenario.run_arm2_paper(tmp_path / "lcm.lcmlog", "smc_pi_sat", "feasible", build=BUILD)
     assert res["fw_rc"] == 0 and res["sim_rc"] == 0, res["fw_stderr"] + res["sim_stderr"]
@@ -74,7 +66,7 @@ def test_pi_sat_over_vcan_matches_its_lcm_run(tmp_path):
     # gives the values the simulator logged on LCM (ARM_TRUTH), to the DBC's
     # resolution: the i-th state frame is state i, the j-th command answers state j
     # and is the torque ARM_TRUTH j+1 says was applied.
-    dump = tmp_path / "candump.log"
+    dump = out / "candump.log"
     assert dump.exists(), "no candump log came back from the VM"
     frames = candump_frames(dump, tmp_path / "candump_csv")
     sys.path.insert(0, str(BUILD / "gen/py"))
@@ -104,7 +96,7 @@ def test_puma_over_vcan_fits_its_bus_budget_and_tracks(tmp_path):
     assert budget.returncode == 0, budget.stdout + budget.stderr     # not refused
     load = float(re.search(r"([0-9.]+) %", budget.stdout).group(1))
     assert load <= 70.0, budget.stdout                                  # not even warned
-    r = analyze_run.analyze_log(str(run_in_vm(tmp_path, "puma_can_payload.sh")), settle_s=0.2)
+    r = analyze_run.analyze_log(str(run_in_vm(tmp_path, "puma560_pi_sat") / "run.lcmlog"), settle_s=0.2)
     assert r["final_state"] == "running", r["fault_reason"]
     assert r["controller_status"]["states_received"] >= 2970
     assert max(r["max_abs_e_after_0_2s"]) < 1e-3, r["max_abs_e_after_0_2s"]

@@ -42,7 +42,7 @@ def block(out, name):
 
 def cells_script(robot):
     """/hil/cells.sh of one robot: its run's arguments and one line per cell."""
-    path, fw, sim = fc.robot_args(robot)
+    path, fw, sim = fc.robot_args(robot, root="/hil")
     q = lambda args: shlex.quote(" ".join(args))  # noqa: E731 (busy-box sh splits $FW_ARGS on spaces)
     lines = [f"FW_ARGS={q(['--robot', path] + FW_CAN + fw)}", f"SIM_ARGS={q(['--robot', path] + SIM_CAN + sim)}"]
     for fault in NAMES:

@@ -22,6 +22,7 @@ sys.path.insert(0, str(BUILD / "gen" / "py"))
 import analyze_run  # noqa: E402
 import lcmlog  # noqa: E402
 import scenario  # noqa: E402
+import scenarios  # noqa: E402
 
 # Fault time (plant s) of the timed faults, while the setpoint moves (arm2's
 # move takes 3 s, the Puma's 2 s, the tendon robot's 1 s); the lockstep runs last RUN_S.
@@ -129,16 +130,14 @@ def run_cell(build, tmp, robot, fault, transport="lcm"):
     return cell
 
 
-def robot_args(robot):
-    """(robot file, rcs-fw args, rcs-sim args) of each robot's controller run."""
-    if robot == "arm2":
-        return ("host/robots/arm2.robot", scenario.ARM2_PAPER_FW + ["--controller", "smc_pi_sat", "--gain", "feasible"],
-                list(scenario.ARM2_PAPER_SIM))
-    if robot == "puma560":
-        return ("host/robots/puma560.robot",
-                scenario.PUMA_FW + ["--controller", "smc_pi_sat"] + scenario.PUMA_CONTROLLERS["smc_pi_sat"],
-                list(scenario.PUMA_SIM))
-    return "host/robots/xjoint2.robot", scenario.TENDON_FW + ["--output", "alpha2"], []
+# Each robot's controller run under the faults (host/scenarios/NAME.toml).
+SCENARIO = {"arm2": "arm2_pi_sat", "puma560": "puma560_pi_sat", "xjoint2": "tendon_ctc_alpha2"}
+
+
+def robot_args(robot, root=scenarios.ROOT):
+    """(robot file, rcs-fw args, rcs-sim args) of each robot's controller run (paths under root)."""
+    scn = scenarios.load(SCENARIO[robot])
+    return scn.robot_file(root), scn.fw_args(root), scn.sim_args(root)
 
 
 def _run(robot, log, **kw):

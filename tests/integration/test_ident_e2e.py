@@ -78,8 +78,8 @@ def test_identified_payload_in_the_nominal_model_lowers_the_smc_tracking_error(b
     for name, robot in (("nominal", ROOT / "host/robots/arm2.robot"), ("identified", identified)):
         # the simulator runs the true robot (arm2.robot + the paper's payload
         # options); only the firmware's --robot differs (the last one wins)
-        fw = scenario.ARM2_PAPER_FW + ["--controller", "smc_pi_sat", "--gain", "500", "--robot", str(robot)]
-        res = scenario.run(tmp_path / f"{name}.lcmlog", fw, scenario.ARM2_PAPER_SIM, build=str(build), duration_s=4.0)
+        res = scenario.run_scenario(tmp_path / f"{name}.lcmlog", "arm2_pi_sat", str(build), fw_extra=["--robot", str(robot)],
+                                    overrides=["firmware.gain=500"], duration_s=4.0)
         assert res["fw_rc"] == 0 and res["sim_rc"] == 0, res["fw_stderr"] + res["sim_stderr"]
         a = analyze_run.analyze_log(res["log"])
         assert a["final_state"] == "running", a["fault_reason"]

@@ -91,9 +91,8 @@ def test_lcm_spy_lists_the_runs_channels_with_their_types(tmp_path):
                 break
         assert found == len(list((ROOT / "lcmtypes").glob("*.lcm"))), f"lcm-spy found {found} types"
         result = {}
-        run = threading.Thread(target=lambda: result.update(scenario.run(
-            tmp_path / "spy.lcmlog", scenario.ARM2_PAPER_FW + ["--controller", "smc_pi_sat", "--gain", "feasible"],
-            scenario.ARM2_PAPER_SIM, build=str(BUILD), duration_s=7.0, clock="realtime", url=url)))
+        run = threading.Thread(target=lambda: result.update(scenario.run_scenario(
+            tmp_path / "spy.lcmlog", "arm2_pi_sat", build=str(BUILD), duration_s=7.0, clock="realtime", url=url)))
         run.start()
         # While the run is in progress (7 s at 1 kHz): wait until lcm-spy lists
         # every channel (CTRL_CONFIG comes at 1 Hz) and its rates (computed once

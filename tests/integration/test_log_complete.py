@@ -44,10 +44,9 @@ def run60(build, tmp_path_factory):
     # a burst of > 10 overruns in 1000 ticks once in 60 s (34 in all) and the
     # SCHED_FIFO default budget faulted the run. The budget has its own test
     # (test_fw_faults.py, --inject-compute-us).
-    fw = scenario.ARM2_PAPER_FW + ["--controller", "smc_pi_sat", "--gain", "feasible", "--duration", str(RUN_S - 0.1),
-                                   "--overrun-budget", "-1"]
-    res = scenario.run(d / "arm2_rt60.lcmlog", fw, scenario.ARM2_PAPER_SIM, build=build, duration_s=RUN_S,
-                       clock="realtime", rt_priority=20, timeout_s=RUN_S + 60)
+    fw = ["--duration", str(RUN_S - 0.1), "--overrun-budget", "-1"]
+    res = scenario.run_scenario(d / "arm2_rt60.lcmlog", "arm2_pi_sat", build, fw_extra=fw, duration_s=RUN_S,
+                                clock="realtime", rt_priority=20, timeout_s=RUN_S + 60)
     assert res["sim_rc"] == 0 and res["fw_rc"] == 0, res["fw_stderr"][-2000:] + res["sim_stderr"][-2000:]
     return res
 

@@ -1,0 +1,29 @@
+# HIL payload (runs inside the VM, busybox sh, cwd /hil): one scenario over a
+# real vcan0, as `rcs-run --vm` asks. /hil/scenario.sh, written on the host
+# from the scenario file (host/tools/scenarios.py), defines the shell
+# functions fw and sim: rcs-fw and rcs-sim with all of the scenario's options
+# and the transport. Everything else is on LCM on the VM's loopback, recorded
+# by rcs-logger; the log comes back gzip+base64 between LOG-BEGIN and LOG-END,
+# both programs' stderr between FW-BEGIN/END and SIM-BEGIN/END, and (when
+# bin/candump is there) `candump -L vcan0` of the bus between CANDUMP-BEGIN/END.
+set -e
+cd /hil
+. /hil/scenario.sh
+export LCM_DEFAULT_URL="udpm://239.255.76.67:7667?ttl=0&recv_buf_size=4194304"
+# the logger keeps every message only if the kernel grants its receive buffer
+echo 4194304 > /proc/sys/net/core/rmem_max
+block() { echo "$1-BEGIN"; gzip -c "$2" | base64; echo "$1-END"; }
+bin/rcs-logger --quiet /tmp/run.lcmlog &
+LG=$!
+if [ -x bin/candump ]; then bin/candump -L vcan0 > /tmp/can.log & CD=$!; fi
+sleep 0.5
+fw 2> /tmp/fw.txt &
+FW=$!
+sleep 0.5
+src=0; sim 2> /tmp/sim.txt || src=$?
+frc=0; wait $FW || frc=$?
+echo fw_rc=$frc; echo sim_rc=$src
+sleep 0.5
+kill -INT $LG; wait $LG || true
+block LOG /tmp/run.lcmlog; block FW /tmp/fw.txt; block SIM /tmp/sim.txt
+if [ -n "${CD:-}" ]; then kill $CD; wait $CD || true; block CANDUMP /tmp/can.log; fi
