@@ -76,10 +76,19 @@ deps:
 	  fi; \
 	fi
 
-# The main job: the paper scenarios end to end over LCM, logged and analysed.
+# The main job: the paper scenarios (host/scenarios) end to end over LCM, each
+# `rcs-run NAME` logged and analysed into $(OUT)/runs/NAME, then the paper
+# tables of out/arm2, out/puma560, out/tendon. rcs-run exits 3 when the
+# controller faults, as the tendon robot's CTC of alpha_1 is meant to.
+RUN_SCENARIOS := arm2_sgn arm2_sat arm2_pi_sat arm2_sgn_paper_gain arm2_sat_paper_gain arm2_pi_sat_paper_gain \
+                 puma560_pi_sat puma560_ctc \
+                 tendon_open_loop_r0 tendon_open_loop tendon_ctc_alpha2 tendon_ctc_gamma tendon_ctc_alpha1
 run: deps
 	@$(MAKE) --no-print-directory all
-	$(PY) host/tools/run_main.py --build $(BUILD) --out $(OUT)
+	@for s in $(RUN_SCENARIOS); do \
+	  $(BIN)/rcs-run $$s --out $(OUT)/runs/$$s; rc=$$?; [ $$rc = 0 ] || [ $$rc = 3 ] || exit $$rc; \
+	done
+	$(PY) host/tools/run_main.py --out $(OUT)
 
 test: deps
 	@$(MAKE) --no-print-directory all tests

@@ -140,6 +140,9 @@ def default_out(scn):
 def run_here(scn, opts, out):
     """The run on this host (LCM, or the named CAN interface): scenario.run."""
     fw_x, sim_x = transport_args(opts)
+    warn = scenario.check_rmem_max()
+    if warn:
+        print(f"rcs-run: note: {warn}", file=sys.stderr)
     res = scenario.run_scenario(out / "run.lcmlog", scn, opts["build"], fw_extra=fw_x, sim_extra=sim_x,
                                 timeout_s=120 + 10 * (scn.duration_s or 4.0))
     return res

@@ -1,7 +1,8 @@
 #!/usr/bin/env python3
-"""The main job (`make run`), firmware (rcs-fw) and simulator (rcs-sim) as
-separate processes over LCM, each run recorded by lcm-logger and analysed by
-analyze_run.py:
+"""The paper tables of the main job (`make run`): the scenarios' runs are
+`rcs-run NAME --out OUT/runs/NAME` (host/scenarios/NAME.toml: firmware and
+simulator over LCM, logged; the Makefile lists them), whose logs this reads
+and analyses (analyze_run.py) into:
 - the SMC paper's Section 4 scenario on the 2-link arm for the three switching
   functions (sgn, sat, PI-sat) at the 1 kHz-feasible gain and at the paper's
   bound of eq. (13): out/arm2/summary.json, table.md, plots/;
@@ -13,12 +14,11 @@ analyze_run.py:
 import argparse
 import json
 import sys
-import time
 from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 import analyze_run  # noqa: E402
-import scenario  # noqa: E402
+import scenarios  # noqa: E402
 
 CONTROLLERS = [("sgn", "smc_sgn"), ("sat", "smc_sat"), ("pi_sat", "smc_pi_sat")]
 GAINS = [("feasible", "1 kHz-feasible K"), ("paper", "paper's K, bound (13)")]
@@ -48,26 +48,22 @@ def table(runs):
     return "\n".join(rows)
 
 
-def run_arm2(build, out):
+def run_log(out, name):
+    """The log of rcs-run NAME --out OUT/runs/NAME."""
+    log = Path(out) / "runs" / name / "run.lcmlog"
+    if not log.exists():
+        raise SystemExit(f"run_main: no {log}: run `build/bin/rcs-run {name} --out {log.parent}` first (make run)")
+    return log
+
+
+def run_arm2(out):
     out_dir = Path(out) / "arm2"
-    logs_dir = out_dir / "logs"
+    out_dir.mkdir(parents=True, exist_ok=True)
     logs = []
-    warn = scenario.check_rmem_max()
-    if warn:
-        print(f"[arm2] warning: {warn}")
     for gain, gain_label in GAINS:
         for key, kind in CONTROLLERS:
-            log = logs_dir / f"{key}_{gain}.lcmlog"
-            t0 = time.monotonic()
-            print(f"[arm2] {kind:11s} gain {gain:8s} ...", end="", flush=True)
-            res = scenario.run_arm2_paper(log, kind, gain, build=build)
-            dt = time.monotonic() - t0
-            ok = res["sim_rc"] == 0 and res["fw_rc"] in (0, 3)
-            print(f" {dt:5.1f} s, firmware exit {res['fw_rc']}, simulator exit {res['sim_rc']}")
-            if not ok:
-                sys.stderr.write(res["fw_stderr"] + res["sim_stderr"])
-                raise SystemExit(f"run_main: the {kind} run failed")
-            logs.append((key, gain, gain_label, log))
+            name = f"arm2_{key}" + ("_paper_gain" if gain == "paper" else "")
+            logs.append((key, gain, gain_label, run_log(out, name)))
     runs = []
     for key, gain, gain_label, log in logs:
         r = analyze_run.analyze_log(str(log), keep_series=True)
@@ -89,19 +85,13 @@ def run_arm2(build, out):
     print(f"[arm2] wrote {out_dir / 'summary.json'}, {out_dir / 'table.md'}, plots in {out_dir / 'plots'}")
 
 
-def run_puma560(build, out):
+def run_puma560(out):
     out_dir = Path(out) / "puma560"
+    out_dir.mkdir(parents=True, exist_ok=True)
     runs = []
-    for kind in ("smc_pi_sat", "ctc"):
-        log = out_dir / "logs" / f"{kind}.lcmlog"
-        t0 = time.monotonic()
-        print(f"[puma560] {kind:11s} ...", end="", flush=True)
-        res = scenario.run_puma(log, kind, build=build)
-        print(f" {time.monotonic() - t0:5.1f} s, firmware exit {res['fw_rc']}, simulator exit {res['sim_rc']}")
-        if res["sim_rc"] != 0 or res["fw_rc"] not in (0, 3):
-            sys.stderr.write(res["fw_stderr"] + res["sim_stderr"])
-            raise SystemExit(f"run_main: the Puma {kind} run failed")
-        runs.append(analyze_run.analyze_log(str(log), keep_series=True, settle_s=0.2))
+    for name in ("puma560_pi_sat", "puma560_ctc"):
+        runs.append(analyze_run.analyze_log(str(run_log(out, name)), keep_series=True,
+                                            settle_s=scenarios.load(name).settle_s))
     summary = analyze_run.summarize_puma560(runs)
     (out_dir / "summary.json").write_text(json.dumps(analyze_run.json_safe(summary), indent=2) + "\n")
     analyze_run.write_plots(runs, str(out_dir / "plots"))
@@ -157,20 +147,14 @@ def tendon_plots(open_runs, ctc_runs, out_dir):
     plt.close(fig)
 
 
-def run_tendon(build, out):
+def run_tendon(out):
     out_dir = Path(out) / "tendon"
+    out_dir.mkdir(parents=True, exist_ok=True)
     summary = {"open_loop": [], "ctc": {}}
     open_runs, ctc_runs = [], []
     fitted = None
     for r_m in (0.0, None):
-        label = "r = 0" if r_m == 0.0 else "fitted r"
-        log = out_dir / "logs" / ("open_loop_r0.lcmlog" if r_m == 0.0 else "open_loop_fitted.lcmlog")
-        print(f"[tendon] open-loop step, {label} ...", end="", flush=True)
-        res = scenario.run_tendon_open_loop(log, r_m, build=build)
-        print(f" firmware exit {res['fw_rc']}, simulator exit {res['sim_rc']}")
-        if res["sim_rc"] != 0 or res["fw_rc"] != 0:
-            sys.stderr.write(res["fw_stderr"] + res["sim_stderr"])
-            raise SystemExit("run_main: the open-loop tendon run failed")
+        log = run_log(out, "tendon_open_loop_r0" if r_m == 0.0 else "tendon_open_loop")
         r = analyze_run.analyze_tendon_log(str(log), keep_series=True)
         s = r["series"]
         radius = r_m if r_m is not None else next(
@@ -182,13 +166,7 @@ def run_tendon(build, out):
                                      "log": str(log)})
         open_runs.append((radius, r))
     for key, output in (("alpha_2", "alpha2"), ("gamma", "gamma"), ("alpha_1", "alpha1")):
-        log = out_dir / "logs" / f"ctc_{output}.lcmlog"
-        print(f"[tendon] computed torque control of {output} ...", end="", flush=True)
-        res = scenario.run_tendon(log, output, build=build)
-        print(f" firmware exit {res['fw_rc']}, simulator exit {res['sim_rc']}")
-        if res["sim_rc"] != 0 or res["fw_rc"] not in (0, 3):
-            sys.stderr.write(res["fw_stderr"] + res["sim_stderr"])
-            raise SystemExit(f"run_main: the tendon {output} run failed")
+        log = run_log(out, f"tendon_ctc_{output}")
         r = analyze_run.analyze_tendon_log(str(log), keep_series=True)
         summary["ctc"][key] = {k: r[k] for k in ("max_abs_e_deg", "min_tension_n", "max_tension_n", "outcome",
                                                  "t_first_pin_s", "t_fault_s", "max_abs_alpha1_before_fault_deg")}
@@ -214,16 +192,15 @@ def run_tendon(build, out):
 
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    ap.add_argument("--build", default="build", help="build folder with bin/rcs-fw and bin/rcs-sim")
-    ap.add_argument("--out", default="out", help="output folder (default out/)")
+    ap.add_argument("--out", default="out", help="output folder with the runs in runs/NAME/ (default out/)")
     ap.add_argument("--only", choices=["arm2", "puma560", "tendon"], help="run one robot's scenarios")
     a = ap.parse_args(argv)
     if a.only in (None, "arm2"):
-        run_arm2(a.build, a.out)
+        run_arm2(a.out)
     if a.only in (None, "puma560"):
-        run_puma560(a.build, a.out)
+        run_puma560(a.out)
     if a.only in (None, "tendon"):
-        run_tendon(a.build, a.out)
+        run_tendon(a.out)
 
 
 if __name__ == "__main__":
