@@ -1,6 +1,8 @@
 """Runs one closed-loop scenario: lcm-logger, the firmware (rcs-fw) and the
 simulator (rcs-sim) as separate processes on a private LCM port, so runs and
-tests never hear each other. Stdlib only."""
+tests never hear each other. What a run is comes from its scenario file
+(host/scenarios/NAME.toml, read by scenarios.py); run_scenario() runs one,
+the run_* helpers name the papers' scenarios. Stdlib only."""
 import itertools
 import os
 import signal
