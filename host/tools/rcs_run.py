@@ -290,6 +290,9 @@ def main(argv=None):
     where = "LCM" if opts["transport"] != "can" else \
         f"CAN {opts['can']} on " + ("the VM's vcan0" if opts["vm"] else opts["iface"])
     print(f"rcs-run: {scn.name} ({scn.robot}, {scn.clock}) over {where}; output in {out}", flush=True)
+    # Ctrl-C and SIGTERM stop the run, also where SIGINT came in ignored (a
+    # background job of a script): the programs of the run handle it anyway.
+    signal.signal(signal.SIGINT, signal.default_int_handler)
     signal.signal(signal.SIGTERM, _interrupt)
     try:
         res = run_vm(scn, opts, out) if opts["vm"] else run_here(scn, opts, out)
@@ -324,4 +327,8 @@ def main(argv=None):
 
 
 if __name__ == "__main__":
-    sys.exit(main())
+    try:
+        sys.exit(main())
+    except KeyboardInterrupt:          # before the run started (the run handles its own)
+        print("rcs-run: interrupted", file=sys.stderr)
+        sys.exit(EXIT_INTERRUPTED)
