@@ -27,8 +27,8 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parents[2]
 SCENARIO_DIR = ROOT / "host" / "scenarios"
 PROGRAM_SECTIONS = {"firmware": "rcs-fw", "plant": "rcs-sim", "faults": "rcs-sim"}
-ANALYSIS_KEYS = {"settle_s": float}
-TOP_KEYS = {"robot": str, "duration_s": (int, float), "clock": str, "extends": str, "drop": list}
+ANALYSIS_KEYS = ("settle_s",)
+TOP_KEYS = ("robot", "duration_s", "clock", "extends", "drop")
 CLOCKS = ("lockstep", "realtime")
 # Options the runner owns (the top-level keys and the transport of rcs-run).
 RUNNER_OPTIONS = {"robot", "clock", "duration", "lcm_url", "transport", "iface", "can", "dbc", "help"}
