@@ -47,7 +47,7 @@ COST = {"arm2": 1.0, "puma560": 2.2, "xjoint2": 2.2}
 
 def cell_line(robot, fault):
     """The payload's line of one cell: NAME CLOCK DURATION 'FW ARGS' 'SIM ARGS'."""
-    path, fw, sim = fc.robot_args(robot)
+    path, fw, sim = fc.robot_args(robot, root="/hil")
     s = fc.spec(robot, fault, "can")
     sim_extra = list(s["sim"])
     if fault == "payload_step":
