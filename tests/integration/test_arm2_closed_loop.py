@@ -74,7 +74,9 @@ def test_realtime_mode_reports_its_timing_on_the_status_channel(build, tmp_path)
     r = analyze_run.analyze_log(res["log"])
     st, tm = r["controller_status"], r["timing"]
     assert st["clock_mode"] == "realtime"
-    assert 1900 <= st["ticks"] <= 2100
+    # 2 s of 1 kHz ticks, less those a loaded machine made it skip, which
+    # are then counted as overruns (a tick that overran skips to the next deadline)
+    assert st["ticks"] <= 2001 and (st["ticks"] >= 1900 or tm["overruns"] > 0), (st["ticks"], tm["overruns"])
     assert 0 <= tm["period_err_p50_us"] <= tm["period_err_p99_us"] <= tm["period_err_p999_us"] <= tm["period_err_max_us"] + 1
     assert tm["period_err_max_us"] > 0
     assert tm["overruns"] >= 0 and 0 < tm["link_quality"] <= 1
