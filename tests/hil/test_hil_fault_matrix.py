@@ -1,8 +1,8 @@
 """The fault matrix of each robot's controller
 (arm2 smc_pi_sat in the paper's scenario, the Puma 560 smc_pi_sat tracking
 run, the tendon robot's tendon_ctc of alpha_2) over a real vcan0 inside the
-HIL VM: one VM boot for all, the cells in two lanes side by side
-(tests/hil/fault_matrix_payload.sh), written from tests/integration/fault_cells.py (CAN_FAULTS, spec(.., "can"):
+HIL VM: one VM boot per robot (tests/hil/fault_matrix_payload.sh), the cells
+written from tests/integration/fault_cells.py (CAN_FAULTS, spec(.., "can"):
 the same runs, injections and checks as over LCM: no crash, nothing lost from
 the LCM log, the stated outcome). The rows join the LCM ones in
 $RCS_BUILD/fault_matrix.json with transport "can".
@@ -40,76 +40,58 @@ def block(out, name):
     return gzip.decompress(base64.b64decode(m.group(1)))
 
 
-# A cell's relative cost in the VM (measured: arm2 9 s, Puma 560 and tendon
-# robot 20 s), to share the cells out between the payload's two lanes.
-COST = {"arm2": 1.0, "puma560": 2.2, "xjoint2": 2.2}
-
-
-def cell_line(robot, fault):
-    """The payload's line of one cell: NAME CLOCK DURATION 'FW ARGS' 'SIM ARGS'."""
+def cells_script(robot):
+    """/hil/cells.sh of one robot: its run's arguments and one line per cell."""
     path, fw, sim = fc.robot_args(robot, root="/hil")
-    s = fc.spec(robot, fault, "can")
-    sim_extra = list(s["sim"])
-    if fault == "payload_step":
-        sim_extra += ["--inject-payload-step-kg", repr(fc.PAYLOAD_KG[robot])]
-    q = lambda args: shlex.quote(" ".join(args))  # noqa: E731 (busy-box sh splits them on spaces)
-    return " ".join(["cell", f"{robot}-{fault}", "lockstep", str(fc.CAN_RUN_S[robot]),
-                     q(["--robot", path] + FW_CAN + fw), q(["--robot", path] + SIM_CAN + sim + sim_extra)])
-
-
-def lanes():
-    """The cells shared out between two lanes, longest first to the lighter lane."""
-    out, load = ([], []), [0.0, 0.0]
-    for robot, fault in sorted(CELLS, key=lambda c: -COST[c[0]]):
-        i = 0 if load[0] <= load[1] else 1
-        out[i].append(cell_line(robot, fault))
-        load[i] += COST[robot]
-    return ["\n".join(lines) + "\n" for lines in out]
+    q = lambda args: shlex.quote(" ".join(args))  # noqa: E731 (busy-box sh splits $FW_ARGS on spaces)
+    lines = [f"FW_ARGS={q(['--robot', path] + FW_CAN + fw)}", f"SIM_ARGS={q(['--robot', path] + SIM_CAN + sim)}"]
+    for fault in NAMES:
+        s = fc.spec(robot, fault, "can")
+        sim_extra = list(s["sim"])
+        if fault == "payload_step":
+            sim_extra += ["--inject-payload-step-kg", repr(fc.PAYLOAD_KG[robot])]
+        lines.append(" ".join(["cell", fault, "lockstep", str(fc.CAN_RUN_S[robot])] + [shlex.quote(a) for a in sim_extra]))
+    return "\n".join(lines) + "\n"
 
 
 @pytest.fixture(scope="module")
 def vm(tmp_path_factory):
-    """The cells of every robot, from one VM boot (on first use)."""
+    """Cells of a robot, one VM boot per robot, on first use."""
     cache = {}
 
     def get(robot):
-        if cache:
+        if robot in cache:
             return cache[robot]
-        d = tmp_path_factory.mktemp("hil_fault_matrix")
-        files = []
-        for i, text in enumerate(lanes()):
-            (d / f"lane{i}.sh").write_text(text)
-            files += ["--file", f"{d / f'lane{i}.sh'}:/hil/lane{i}.sh"]
+        d = tmp_path_factory.mktemp(f"hil_fault_matrix_{robot}")
+        (d / "cells.sh").write_text(cells_script(robot))
         cmd = [str(ROOT / "tests/hil/vm.sh"), "run", "--payload", str(ROOT / "tests/hil/fault_matrix_payload.sh"),
                "--bin", str(BUILD / "bin/rcs-fw"), "--bin", str(BUILD / "bin/rcs-sim"),
                "--bin", str(BUILD / "bin/rcs-logger"), "--file", f"{ROOT / 'host/robots'}:/hil/host/robots",
-               "--file", f"{ROOT / 'firmware/can/rcs.dbc'}:/hil/rcs.dbc", *files,
-               "--timeout", "900", "--smp", "2"]
-        p = subprocess.run(cmd, capture_output=True, text=True, env=ENV, timeout=1000)
+               "--file", f"{ROOT / 'firmware/can/rcs.dbc'}:/hil/rcs.dbc", "--file", f"{d / 'cells.sh'}:/hil/cells.sh",
+               "--timeout", "400", "--smp", "2"]
+        p = subprocess.run(cmd, capture_output=True, text=True, env=ENV, timeout=500)
         (d / "vm_stdout.txt").write_text(p.stdout)
         assert p.returncode == 0 and "MATRIX-DONE" in p.stdout, p.stdout[-3000:] + p.stderr[-3000:]
-        for rb in fc.ROBOTS:
-            cells = {}
-            for fault in NAMES:
-                name = f"{rb}-{fault}"
-                s = fc.spec(rb, fault, "can")
-                log = d / f"{rb}_{fault}_can.lcmlog"
-                log.write_bytes(block(p.stdout, "LOG-" + name))
-                rc = re.search(rf"rc {name} fw=(\d+) sim=(\d+)", p.stdout)
-                cell = {"robot": rb, "fault": fault, "transport": "can", "clock": "lockstep",
-                        "duration_s": fc.CAN_RUN_S[rb], "sim_args": s["sim"], "expect": s["expect"],
-                        "fw_stderr": block(p.stdout, "FW-" + name).decode(),
-                        "sim_stderr": block(p.stdout, "SIM-" + name).decode()}
-                try:
-                    cell.update(fc.measure(log, rb))
-                except Exception as e:  # noqa: BLE001 (the cell's test reports it, with both programs' stderr)
-                    cell["error"] = f"{name}: {e}\n{cell['fw_stderr'][-1500:]}{cell['sim_stderr'][-1500:]}"
-                cell["fw_rc"], cell["sim_rc"] = int(rc.group(1)), int(rc.group(2))
-                m = re.search(r"overruns=(\d+)", cell["sim_stderr"])
-                cell["sim_overruns"] = int(m.group(1)) if m else None
-                cells[fault] = cell
-            cache[rb] = cells
-        return cache[robot]
+        cells = {}
+        for fault in NAMES:
+            s = fc.spec(robot, fault, "can")
+            log = d / f"{robot}_{fault}_can.lcmlog"
+            log.write_bytes(block(p.stdout, "LOG-" + fault))
+            rc = re.search(rf"rc {fault} fw=(\d+) sim=(\d+)", p.stdout)
+            cell = {"robot": robot, "fault": fault, "transport": "can", "clock": "lockstep",
+                    "duration_s": fc.CAN_RUN_S[robot], "sim_args": s["sim"], "expect": s["expect"],
+                    "fw_stderr": block(p.stdout, "FW-" + fault).decode(),
+                    "sim_stderr": block(p.stdout, "SIM-" + fault).decode()}
+            try:
+                cell.update(fc.measure(log, robot))
+            except Exception as e:  # noqa: BLE001 (the cell's test reports it, with both programs' stderr)
+                cell["error"] = f"{robot}/{fault}: {e}\n{cell['fw_stderr'][-1500:]}{cell['sim_stderr'][-1500:]}"
+            cell["fw_rc"], cell["sim_rc"] = int(rc.group(1)), int(rc.group(2))
+            m = re.search(r"overruns=(\d+)", cell["sim_stderr"])
+            cell["sim_overruns"] = int(m.group(1)) if m else None
+            cells[fault] = cell
+        cache[robot] = cells
+        return cells
     return get
 
 
