@@ -91,7 +91,8 @@ static void usage(FILE *f)
         "  --elbow pos|neg         IK branch for xy end points (default pos: q2 > 0)\n"
         "  --tf S                  duration of the cubic move (default 3)\n"
         "  --clock lockstep|realtime   (default lockstep)\n"
-        "  --duration S            run length in plant seconds after the first state (default 4)\n"
+        "  --duration S            run length: lockstep ends on the first state whose plant time\n"
+        "                          reaches S, realtime S seconds after the first state (default 4)\n"
         "  --stale-ticks N         missed states bridged before fault stale_state (default 20)\n"
         "  --delay-ticks D         sample-to-actuation delay assumed by the sampled-data check and\n"
         "                          the feasible gain (default 0 in lockstep, 1 in realtime)\n"
@@ -274,7 +275,7 @@ static int tick(const fw_state *fresh, int64_t wake_ns)
         g_s.data.ticks % STATUS_EVERY_TICKS == 0)
         publish_status();
     if (g_s.data.ticks % CONFIG_EVERY_TICKS == 0) publish_config();
-    return have && (g_s.data.last.t_s - g_s.data.t_start_s) >= g_s.opt.duration_s - 1e-9;
+    return have && fw_ctrl_plant_time_reached(fresh, g_s.opt.duration_s);
 }
 
 /* Waits for the first state, announcing the configuration every 100 ms (the

@@ -102,6 +102,11 @@ double fw_ctrl_link_quality(const fw_ctrl_data *d)
     return fw_window_share(&d->link);
 }
 
+int fw_ctrl_plant_time_reached(const fw_state *s, double duration_s)
+{
+    return s && s->t_s >= duration_s - 1e-9;
+}
+
 static int state_finite(const fw_state *s)
 {
     return isfinite(s->t_s) && fw_all_finite(s->n, s->q_rad) && fw_all_finite(s->n, s->qd_rad_s);

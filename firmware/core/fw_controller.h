@@ -152,4 +152,10 @@ int fw_ctrl_fault_persists(const fw_ctrl_config *c, const fw_ctrl_data *d);
  * a fresh state; 1 when none were run. */
 double fw_ctrl_link_quality(const fw_ctrl_data *d);
 
+/* A lockstep run ends on the plant's clock: 1 when state s (the one just
+ * received, accepted or not) carries a plant time of duration_s or later.
+ * Counting received states instead would run past the plant's end whenever
+ * states were lost (the first one included) and wait out the watchdog. */
+int fw_ctrl_plant_time_reached(const fw_state *s, double duration_s);
+
 #endif

@@ -665,7 +665,7 @@ static int on_state(const fw_state *s, int64_t *last_seq, int *done, char *err, 
     }
     if (status_due(before) || resets) publish_status();
     if (g_last.ticks % CONFIG_EVERY_TICKS == 0) publish_config();
-    *done = got && (g_s.data.last.t_s - g_s.data.t_start_s) >= g_s.opt.duration_s - 1e-9;
+    *done = got && fw_ctrl_plant_time_reached(s, g_s.opt.duration_s);
     return 0;
 }
 

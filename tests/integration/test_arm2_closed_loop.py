@@ -80,3 +80,22 @@ def test_realtime_mode_reports_its_timing_on_the_status_channel(build, tmp_path)
     assert tm["overruns"] >= 0 and 0 < tm["link_quality"] <= 1
     assert 0 < tm["compute_p50_us"] <= tm["compute_max_us"] + 1
     assert r["final_state"] == "running"
+
+
+def test_a_run_with_dropped_states_ends_on_the_plant_time_without_a_fault(build, runs, tmp_path):
+    """30 % of the states dropped (the first one may be among them): the
+    firmware stops on the state that carries the plant's end time, not after
+    counting --duration seconds of received states, so no lockstep watchdog
+    tick and no stale_state at the end (measured: max |e| 1.5 x the clean run)."""
+    res = scenario.run_arm2_paper(tmp_path / "drop.lcmlog", "smc_pi_sat", "feasible", build=build,
+                                  sim_extra=["--inject-drop", "0.3"])
+    assert res["sim_rc"] == 0 and res["fw_rc"] == 0, res["fw_stderr"] + res["sim_stderr"]
+    r = analyze_run.analyze_log(res["log"])
+    st = r["controller_status"]
+    assert r["final_state"] == "running" and r["fault_reason"] == "", r["fault_reason"]
+    assert r["safe_mode_commands"] == 0
+    # every tick answered a state received: none waited out the lockstep timeout
+    assert st["ticks"] == st["states_received"] == st["commands_sent"] < 0.8 * 4001, st
+    clean = runs["pi_sat"]["max_abs_e_after_0_5s"]
+    for i in range(2):
+        assert r["max_abs_e_after_0_5s"][i] <= 3 * clean[i], (i, r["max_abs_e_after_0_5s"], clean)
