@@ -4,7 +4,8 @@
 
 #include <string.h>
 
-#define COUNTER_BITS 4
+#define COUNTER_BITS 4           /* classic state frames and all command frames */
+#define FD_COUNTER_BITS 16       /* STATE_FD: lost and stale told apart over 2^15 states */
 #define Q_BITS 24
 #define QD_BITS 20
 #define JOINT_BITS (Q_BITS + QD_BITS)
@@ -67,7 +68,7 @@ static void bw_flush(bit_writer *w)
 /* The reader loads 32 bits ahead: the frames' fields end at byte
  * (4 + JOINT_BITS * FW_MAX_JOINTS + 7) / 8 at most, so a load that starts
  * before that byte stays inside the FW_CAN_MAX_LEN bytes of the frame. */
-typedef char reader_stays_in_frame[(COUNTER_BITS + JOINT_BITS * FW_MAX_JOINTS + 7) / 8 + 4 <= FW_CAN_MAX_LEN ? 1 : -1];
+typedef char reader_stays_in_frame[(FD_COUNTER_BITS + JOINT_BITS * FW_MAX_JOINTS + 7) / 8 + 4 <= FW_CAN_MAX_LEN ? 1 : -1];
 
 typedef struct {
     const uint8_t *p;            /* next byte to load */
@@ -186,6 +187,12 @@ static int cmd_values(const fw_can_cfg *cfg)
     return cfg->robot == FW_CAN_ROBOT_XJOINT ? cfg->n_tendons : cfg->n_joints;
 }
 
+/* Width of a state frame's COUNTER: the state seq modulo 2^bits. */
+static int state_counter_bits(const fw_can_cfg *cfg)
+{
+    return cfg->variant == FW_CAN_FDBUS ? FD_COUNTER_BITS : COUNTER_BITS;
+}
+
 /* The frames of one direction have consecutive IDs from the first one's. */
 static uint32_t state_id0(const fw_can_cfg *cfg)
 {
@@ -201,7 +208,7 @@ static int state_count(const fw_can_cfg *cfg)
 static int state_len(const fw_can_cfg *cfg)
 {
     return cfg->variant == FW_CAN_FDBUS
-               ? fw_busload_fd_len_round_up((COUNTER_BITS + JOINT_BITS * cfg->n_joints + 7) / 8)
+               ? fw_busload_fd_len_round_up((FD_COUNTER_BITS + JOINT_BITS * cfg->n_joints + 7) / 8)
                : 6;
 }
 
@@ -286,7 +293,8 @@ int fw_can_encode_state(const fw_can_cfg *cfg, const fw_state *s, fw_can_frame *
         if (to_raw(s->q_rad[j], FW_CAN_Q_RES, FW_CAN_Q_RAW_MAX, 0, &q[j]) ||
             to_raw(s->qd_rad_s[j], FW_CAN_QD_RES, FW_CAN_QD_RAW_MAX, 0, &qd[j]))
             return FW_CAN_E_RANGE;
-    uint32_t counter = (uint32_t)((uint64_t)s->seq & 15u);
+    const int cbits = state_counter_bits(cfg);
+    uint32_t counter = (uint32_t)((uint64_t)s->seq & ((1u << cbits) - 1u));
     for (int i = 0; i < nf; ++i) {
         fw_can_frame *f = &frames[i];
         memset(f, 0, sizeof *f);
@@ -294,7 +302,7 @@ int fw_can_encode_state(const fw_can_cfg *cfg, const fw_state *s, fw_can_frame *
         f->len = lens[i];
         f->fd = cfg->variant == FW_CAN_FDBUS;
         bit_writer w = {f->data, 0, 0};
-        bw_put(&w, counter, COUNTER_BITS);
+        bw_put(&w, counter, cbits);
         int j0 = f->fd ? 0 : i, j1 = f->fd ? cfg->n_joints : i + 1;
         for (int j = j0; j < j1; ++j) {
             bw_put(&w, (uint32_t)q[j], Q_BITS);
@@ -388,10 +396,13 @@ static int state_len_of(const fw_can_cfg *cfg, int i)
     return state_len(cfg);
 }
 
-/* Counter rules of fw_can.h for frame `bit` with counter k: FW_CAN_E_REPEATED,
- * FW_CAN_E_STALE or 0 (the frame belongs to the set being collected, possibly a new one). */
-static int counter_step(fw_can_rx *rx, unsigned k, uint32_t bit)
+/* Counter rules of fw_can.h for frame `bit` with counter k of `bits` bits:
+ * FW_CAN_E_REPEATED, FW_CAN_E_STALE or 0 (the frame belongs to the set being
+ * collected, possibly a new one). A step of 1..2^(bits-1) is new data, one
+ * of more is old data (behind the last set by 2^bits - step). */
+static int counter_step(fw_can_rx *rx, unsigned k, uint32_t bit, int bits)
 {
+    const unsigned mask = (1u << bits) - 1u, max_step = 1u << (bits - 1);
     if (rx->collecting && k == rx->counter) {
         if (rx->mask & bit) {
             rx->repeated++;
@@ -402,16 +413,16 @@ static int counter_step(fw_can_rx *rx, unsigned k, uint32_t bit)
     int flags = 0;
     int64_t step = 1;
     if (rx->have_last) {
-        unsigned d = (k - rx->last_counter) & 15u;
+        unsigned d = (k - rx->last_counter) & mask;
         if (d == 0) {
             rx->repeated++;
             return FW_CAN_E_REPEATED;
         }
-        if (d > FW_CAN_MAX_STEP) {
-            /* Behind the last set (by 16 - d): old data replayed or reordered. A
-             * 4-bit counter cannot tell this from a gap of d - 1 lost states, so
-             * gaps of more than FW_CAN_MAX_STEP - 1 states are refused until the
-             * counter comes round into the window (at most 16 - d sets). */
+        if (d > max_step) {
+            /* Behind the last set (by 2^bits - d): old data replayed or
+             * reordered. The counter cannot tell this from a gap of d - 1 lost
+             * states, so longer gaps (classic: 8 or more states, FD: 2^15 or
+             * more) are refused until the counter comes round into the window. */
             rx->stale++;
             return FW_CAN_E_STALE;
         }
@@ -426,7 +437,7 @@ static int counter_step(fw_can_rx *rx, unsigned k, uint32_t bit)
         rx->dropped++;
     }
     rx->collecting = 1;
-    rx->counter = (uint8_t)k;
+    rx->counter = (uint16_t)k;
     rx->mask = 0;
     rx->flags = flags;
     rx->pending_step = step;
@@ -462,7 +473,8 @@ int fw_can_rx_state(fw_can_rx *rx, const fw_can_frame *f, fw_state *out)
     int j0 = fd ? 0 : i, j1 = fd ? rx->cfg.n_joints : i + 1;
     double q[FW_MAX_JOINTS], qd[FW_MAX_JOINTS];
     bit_reader r = {f->data, 0, 0};
-    unsigned counter = br_get(&r, COUNTER_BITS);
+    const int cbits = state_counter_bits(&rx->cfg);
+    unsigned counter = br_get(&r, cbits);
     for (int j = j0; j < j1; ++j) {
         int32_t rq = br_get_signed(&r, Q_BITS);
         int32_t rqd = br_get_signed(&r, QD_BITS);
@@ -474,7 +486,7 @@ int fw_can_rx_state(fw_can_rx *rx, const fw_can_frame *f, fw_state *out)
         qd[j] = rqd * FW_CAN_QD_RES;
     }
     uint32_t bit = 1u << i;
-    e = counter_step(rx, counter, bit);
+    e = counter_step(rx, counter, bit, cbits);
     if (e)
         return e;
     for (int j = j0; j < j1; ++j) {
@@ -537,7 +549,7 @@ int fw_can_rx_command(fw_can_rx *rx, const fw_can_frame *f, int64_t ref_seq, fw_
         return FW_CAN_E_RANGE;
     }
     uint32_t bit = 1u << k;
-    e = counter_step(rx, counter, bit);
+    e = counter_step(rx, counter, bit, COUNTER_BITS);
     if (e)
         return e;
     if (rx->mask == 0)

@@ -7,7 +7,8 @@
  * byte b / 8, each signal LSB first at its start bit. Unused bits are 0.
  *
  *   signal      bits  type    resolution   range (raw)                   invalid raw
- *   COUNTER      4    uint    1            0..15                         -
+ *   COUNTER      4    uint    1            0..15 (STATE_FD: 16 bits,     -
+ *                                         0..65535)
  *   Q            24   int     1e-5 rad     +-83.88607 rad (+-8388607)     -8388608
  *   QD           20   int     1e-4 rad/s   +-52.4287 rad/s (+-524287)     -524288
  *   STATE_ECHO   4    uint    1            0..15 (= state seq mod 16)     -
@@ -30,21 +31,27 @@
  *                    sends its own encoder frame)
  *   base + 0x40      CMD_FD   CAN FD, as CMD_0 with all joints (or tendons),
  *                    len 2 + 2n rounded up to a CAN FD length
- *   base + 0x50 + n  STATE_FD CAN FD, all n joints: COUNTER @0, Q_j @4 + 44 j,
- *                    QD_j @28 + 44 j, len ceil((4 + 44 n) / 8) rounded up to
- *                    a CAN FD length (arm2 0x152: 12, puma 0x256: 48,
- *                    xjoint 0x352..0x356: 12, 20, 24, 32, 48)
+ *   base + 0x50 + n  STATE_FD CAN FD, all n joints: COUNTER (16 bits) @0,
+ *                    Q_j @16 + 44 j, QD_j @40 + 44 j, len ceil((16 + 44 n) / 8)
+ *                    rounded up to a CAN FD length (arm2 0x152: 16, puma
+ *                    0x256: 48, xjoint 0x352..0x356: 16, 20, 24, 32, 48)
  *
- * Counters: a state frame's COUNTER is the state's seq mod 16 (all frames of
- * one state share it); the command's STATE_ECHO is the seq mod 16 of the
- * state it answers, its COUNTER the sender's own rolling counter. A receiver
- * collects the frames of one counter value until the set is complete, and
- * reports: the same counter as the last complete set, or a frame twice in a
- * set (FW_CAN_E_REPEATED, rejected); counter values missing since the last
- * complete set (FW_CAN_SKIPPED, the newest data is still used) when the step
- * from the last set is 2..FW_CAN_MAX_STEP; a counter 1..7 behind the last set
- * (step 9..15: stale data, replayed or reordered, FW_CAN_E_STALE, rejected);
- * a set abandoned incomplete because the next counter began (FW_CAN_DROPPED).
+ * Counters: a state frame's COUNTER is the state's seq mod 16 (classic) or
+ * mod 65536 (STATE_FD), all frames of one state share it; the command's
+ * STATE_ECHO is the seq mod 16 of the state it answers, its COUNTER the
+ * sender's own rolling counter (mod 16). A receiver collects the frames of
+ * one counter value until the set is complete, and reports: the same counter
+ * as the last complete set, or a frame twice in a set (FW_CAN_E_REPEATED,
+ * rejected); counter values missing since the last complete set
+ * (FW_CAN_SKIPPED, the newest data is still used) when the step from the last
+ * set is 2..M/2 (M = 2^bits: classic FW_CAN_MAX_STEP = 8, STATE_FD
+ * FW_CAN_FD_MAX_STEP = 32768); a counter 1..M/2 - 1 behind the last set (step
+ * M/2 + 1..M - 1: stale data, replayed or reordered, FW_CAN_E_STALE,
+ * rejected); a set abandoned incomplete because the next counter began
+ * (FW_CAN_DROPPED). A 4-bit counter cannot tell 8 or more lost states from
+ * stale data, and after 16 or more it loses a multiple of 16 from the seq;
+ * the 16-bit STATE_FD counter keeps seq and t in step with the plant's across
+ * any silence shorter than 32768 states (32 s at 1 kHz).
  *
  * Frame sets at 1 kHz (fw_can_frame_set, load from fw_busload_tick):
  *   classic 1 Mbit/s: arm2 2 x STATE (6 B) + CMD_0 (6 B): 345 bits, 34.5 %;
@@ -53,7 +60,7 @@
  *   xjoint n joints: n x STATE + CMD_0 (6 B): n = 2: 34.5 %, n = 6: 80.5 %
  *   (warned) or two buses 46 % / 34.5 %.
  *   CAN FD 1 Mbit/s / 5 Mbit/s (BRS): one STATE_FD + one CMD_FD per tick:
- *   arm2 11.7 %, puma560 21.0 %, xjoint n = 2: 11.7 %.
+ *   arm2 12.5 %, puma560 21.0 %, xjoint n = 2: 12.5 %.
  *   One state and one command frame per joint (puma560: 12 frames) does not
  *   fit: 126 % and more, refused. */
 #ifndef FW_CAN_H
@@ -122,16 +129,18 @@ enum {
     FW_CAN_E_STALE = -7          /* counter behind the last set: stale data */
 };
 
-/* Largest counter step accepted as new data (7 states lost in between). */
+/* Largest counter step accepted as new data: classic 8 (7 states lost in
+ * between), STATE_FD 32768. */
 #define FW_CAN_MAX_STEP 8
+#define FW_CAN_FD_MAX_STEP 32768
 
 /* A receiver: collects the frames of one direction (state or command). */
 typedef struct {
     fw_can_cfg cfg;
     int have_last;               /* a complete set has been received */
-    uint8_t last_counter;        /* its counter */
+    uint16_t last_counter;       /* its counter */
     int collecting;              /* a set is being collected */
-    uint8_t counter;             /* its counter */
+    uint16_t counter;            /* its counter */
     uint32_t mask;               /* frames of it received */
     int flags;                   /* SKIPPED / DROPPED of the set being collected */
     int64_t seq;                 /* unwrapped seq of the last complete state */
@@ -153,7 +162,7 @@ uint32_t fw_can_base_id(fw_can_robot robot);
 int fw_can_state_frames(const fw_can_cfg *cfg, uint32_t *ids, uint8_t *lens, int max);
 int fw_can_command_frames(const fw_can_cfg *cfg, uint32_t *ids, uint8_t *lens, int max);
 
-/* Encodes one state (s->n must be cfg->n_joints; COUNTER = seq mod 16) into
+/* Encodes one state (s->n must be cfg->n_joints; COUNTER = seq mod 16, STATE_FD mod 65536) into
  * frames[0..*count-1]. 0 or a negative error (no frame is valid then). */
 int fw_can_encode_state(const fw_can_cfg *cfg, const fw_state *s, fw_can_frame *frames, int max,
                         int *count);

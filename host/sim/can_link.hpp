@@ -1,7 +1,7 @@
 // The simulator's side of the CAN bus: it plays the drives and encoders. Frames
 // are coded from firmware/can/rcs.dbc by rcs/dbc.hpp (the simulator reads the
 // protocol, it does not share the firmware's codec). State frames carry
-// COUNTER = seq mod 16; a command names the state it answers by STATE_ECHO and
+// COUNTER = seq mod 2^(the signal's bits): 16 classic, 65536 CAN FD; a command names the state it answers by STATE_ECHO and
 // is complete when every command frame of one COUNTER value has arrived.
 #pragma once
 
@@ -71,7 +71,9 @@ class CanLink {
 
   void send_state(int64_t seq, const rcs::VecN& q, const rcs::VecN& qd) {
     for (std::size_t i = 0; i < state_.size(); ++i) {
-      std::map<std::string, double> v{{"COUNTER", static_cast<double>(seq % 16)}};
+      const rcs::DbcSignal* counter = state_[i]->signal("COUNTER");
+      const int64_t modulus = int64_t{1} << (counter ? counter->length : 4);
+      std::map<std::string, double> v{{"COUNTER", static_cast<double>(seq % modulus)}};
       if (fd_) {
         for (int j = 0; j < n_; ++j) {
           v["Q_" + std::to_string(j + 1)] = q(j);

@@ -164,9 +164,12 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
       CHECK(known_accept(rs));
       const auto v = dbc_of(f[0]);
       check_in_dbc_range(v, *dbc().by_id(f[0].id));
-      CHECK(static_cast<unsigned>(v.at("COUNTER")) == (f[0].data[0] & 15u));
-      // The joints of this frame as the firmware holds them now.
+      // COUNTER: 4 bits, STATE_FD 16 bits, little endian from bit 0
       const bool fd = cfg.variant == FW_CAN_FDBUS;
+      const unsigned counter_mask = fd ? 0xFFFFu : 15u;
+      const unsigned counter = (f[0].data[0] | static_cast<unsigned>(f[0].data[1]) << 8) & counter_mask;
+      CHECK(static_cast<unsigned>(v.at("COUNTER")) == counter);
+      // The joints of this frame as the firmware holds them now.
       const int j0 = fd ? 0 : static_cast<int>(f[0].id - fw_can_base_id(cfg.robot) - FW_CAN_OFS_STATE);
       const int j1 = fd ? cfg.n_joints : j0 + 1;
       for (int j = j0; j < j1; ++j) {
@@ -181,8 +184,9 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
           CHECK(std::isfinite(s.q_rad[j]) && std::fabs(s.q_rad[j]) <= q_max + 1e-9);
           CHECK(std::isfinite(s.qd_rad_s[j]) && std::fabs(s.qd_rad_s[j]) <= qd_max + 1e-9);
         }
-        CHECK((static_cast<uint64_t>(s.seq) & 15u) == (f[0].data[0] & 15u));
-        if (have_seq) CHECK(s.seq - last_seq >= 1 && s.seq - last_seq <= 15);
+        CHECK((static_cast<uint64_t>(s.seq) & counter_mask) == counter);
+        // new data is at most half the counter's range ahead (fw_can.h)
+        if (have_seq) CHECK(s.seq - last_seq >= 1 && s.seq - last_seq <= (fd ? FW_CAN_FD_MAX_STEP : FW_CAN_MAX_STEP));
         CHECK(s.t_s == static_cast<double>(s.seq) * cfg.period_s);
         have_seq = true;
         last_seq = ref_seq = s.seq;

@@ -6,8 +6,9 @@
 #    states at 1 kHz with the bad frames of can_inject's schedule and a
 #    1,000-frame junk burst between them, then silence: it faults stale_state
 #    300 ticks later, so every good state is in the final counts.
-# S: the same with good states only, then silence: state loss, stale limit
-#    20 ticks.
+# S: the same with good states only, then 100 states of silence: state loss,
+#    stale limit 20 ticks; then 200 states more (seq 600..799), whose seq and
+#    plant time the firmware must take as the plant's, then 700 ms of silence.
 # B: the 2-link closed loop with rcs-sim for 11 s (lockstep) under the
 #    LD_PRELOAD heap probe, can_inject joining it with the same bad frames
 #    and burst after 5,000 states.
@@ -40,7 +41,7 @@ plant_phase() {
 # injector tens of ms to write, a real gap in its good states; and no
 # link_quality fault (TCG starves the loop: measured 507 of 1,079 bridged)
 FWX="--link-quality-min 0" plant_phase a 300 --good 1000 --silence-ms 400 --bad 1
-plant_phase s 20 --good 500 --silence-ms 700 --bad 0
+plant_phase s 20 --good 500 --silence-ms 100 --resume 200 --tail-ms 700 --bad 0
 
 bin/rcs-logger --quiet /tmp/b.lcmlog &
 LG=$!

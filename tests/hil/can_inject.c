@@ -6,16 +6,18 @@
  *     plays the 2-link arm's plant itself over CAN FD at 1 kHz (absolute
  *     deadlines): `good` valid state frames at a fixed pose, with (--bad 1)
  *     the bad frames of the schedule below after state 350 and the burst
- *     after state 400, then silence (state loss).
+ *     after state 400, then silence (state loss); with --resume N, N more
+ *     good states after the silence, numbered on the plant's clock (the
+ *     first is state good + silence-ms), then --tail-ms of silence.
  *     It reads the firmware's command frames all along.
  *   can_inject --mode junk [--iface vcan0] [--after-states 2000]
  *     joins a running closed loop: after `after-states` state frames of the
  *     plant were seen, the same bad frames once each (repeated and stale ones
  *     made from frames the plant just sent).
  *
- * Schedule (both modes), per robot arm2 / CAN FD (state frame 0x152, 12 B):
+ * Schedule (both modes), per robot arm2 / CAN FD (state frame 0x152, 16 B):
  *   wrong DLC      5 x 0x152 FD with 8 bytes, 5 x 0x152 classic (8 bytes)
- *   unknown ID     5 x 0x153 FD 12 B, 5 x 0x120 classic 6 B (a classic state
+ *   unknown ID     5 x 0x153 FD 16 B, 5 x 0x120 classic 6 B (a classic state
  *                  frame on an FD bus): in the firmware's filter block, counted;
  *                  5 x 0x7FF and 5 x extended 0x152: outside its kernel filter,
  *                  never delivered, so not counted
@@ -43,6 +45,8 @@
 #include "fw_can.h"
 
 #define STATE_ID 0x152u
+#define STATE_LEN 16             /* 16-bit COUNTER + 2 x 44 bits, a CAN FD length */
+#define Q1_BIT 16                /* Q_1's start bit */
 #define CMD_ID 0x140u
 
 static int g_sock = -1;
@@ -54,6 +58,8 @@ typedef struct {
     double burst_s;
     long cmds, cmds_safe, cmds_safe_nonzero, cmds_bad;
     long plant_states_seen;
+    long resumed_states;         /* good states after the silence (--resume) */
+    long last_seq;               /* seq of the last good state sent */
 } stats_t;
 
 static stats_t st;
@@ -169,7 +175,7 @@ static void drain(int block_first)
             } else if (mode != FW_MODE_TORQUE) {
                 st.cmds_bad++;
             }
-        } else if (id == STATE_ID && r == CANFD_MTU && cf.len == 12) {
+        } else if (id == STATE_ID && r == CANFD_MTU && cf.len == STATE_LEN) {
             fw_can_frame *f = &g_seen[st.plant_states_seen % 8];
             f->id = id;
             f->fd = 1;
@@ -195,14 +201,14 @@ static void bad_frames(const fw_can_frame *last, const fw_can_frame *older[5])
     uint8_t z[64];
     memset(z, 0, sizeof z);
     for (int i = 0; i < 5; ++i) {
-        put(STATE_ID, 1, 8, last->data);                 /* FD, 8 bytes instead of 12 */
+        put(STATE_ID, 1, 8, last->data);                 /* FD, 8 bytes instead of 16 */
         put(STATE_ID, 0, 8, last->data);                 /* classic */
         st.wrong_dlc += 2;
-        put(STATE_ID + 1, 1, 12, last->data);            /* 0x153: in the block, not ours */
+        put(STATE_ID + 1, 1, STATE_LEN, last->data);     /* 0x153: in the block, not ours */
         put(0x120, 0, 6, last->data);                    /* classic state frame on an FD bus */
         st.unknown_id += 2;
-        put(0x7FF, 1, 12, last->data);                   /* outside the kernel filter */
-        put(STATE_ID | CAN_EFF_FLAG, 1, 12, last->data); /* extended: filtered */
+        put(0x7FF, 1, STATE_LEN, last->data);            /* outside the kernel filter */
+        put(STATE_ID | CAN_EFF_FLAG, 1, STATE_LEN, last->data); /* extended: filtered */
         st.filtered += 2;
     }
     for (int i = 0; i < 5; ++i) {
@@ -215,7 +221,7 @@ static void bad_frames(const fw_can_frame *last, const fw_can_frame *older[5])
     }
     for (int i = 0; i < 5; ++i) {
         fw_can_frame f = *last;
-        fw_can_put_bits(f.data, 4, 24, 0x800000u);      /* Q_1 = invalid raw */
+        fw_can_put_bits(f.data, Q1_BIT, 24, 0x800000u); /* Q_1 = invalid raw */
         put_frame(&f);
         st.bad_range++;
     }
@@ -239,8 +245,8 @@ static void burst(const fw_can_frame *last)
             st.burst_bad_id++;
         } else {                   /* the state frame with a wrong length */
             int len = fd_lens[rnd() % 16];
-            if (len == 12) len = 16;
-            memcpy(data, last->data, 12);
+            if (len == STATE_LEN) len = 20;
+            memcpy(data, last->data, STATE_LEN);
             put(STATE_ID, 1, len, data);
             st.burst_bad_dlc++;
         }
@@ -253,14 +259,20 @@ static void print_json(void)
     printf("{\"wrong_dlc\": %ld, \"unknown_id\": %ld, \"filtered\": %ld, \"repeated\": %ld, \"stale\": %ld, "
            "\"bad_range\": %ld, \"burst_bad_id\": %ld, \"burst_bad_dlc\": %ld, \"burst_s\": %.6f, "
            "\"good_states\": %ld, \"write_retries\": %ld, \"cmds\": %ld, \"cmds_safe\": %ld, "
-           "\"cmds_safe_nonzero\": %ld, \"cmds_bad_mode\": %ld, \"plant_states_seen\": %ld}\n",
+           "\"cmds_safe_nonzero\": %ld, \"cmds_bad_mode\": %ld, \"plant_states_seen\": %ld, \"resumed_states\": %ld, \"last_seq\": %ld}\n",
            st.wrong_dlc, st.unknown_id, st.filtered, st.repeated, st.stale, st.bad_range, st.burst_bad_id,
            st.burst_bad_dlc, st.burst_s, st.good_states, st.write_retries, st.cmds, st.cmds_safe,
-           st.cmds_safe_nonzero, st.cmds_bad, st.plant_states_seen);
+           st.cmds_safe_nonzero, st.cmds_bad, st.plant_states_seen, st.resumed_states, st.last_seq);
     fflush(stdout);
 }
 
-static int run_plant(long good, long silence_ms, int bad)
+static void quiet_ms(long ms)
+{
+    const int64_t t_end = now_ns() + ms * 1000000LL;
+    while (now_ns() < t_end) drain(1);
+}
+
+static int run_plant(long good, long silence_ms, int bad, long resume, long tail_ms)
 {
     const int64_t period = 1000000;
     int64_t t = now_ns();
@@ -270,6 +282,7 @@ static int run_plant(long good, long silence_ms, int bad)
         const fw_can_frame f = state_frame(k);
         put_frame(&f);
         st.good_states++;
+        st.last_seq = k;
         hist[k % 8] = f;
         if (bad && k == 350) {
             const fw_can_frame *older[5];
@@ -281,8 +294,20 @@ static int run_plant(long good, long silence_ms, int bad)
         drain(0);
         t += period;
     }
-    const int64_t t_end = now_ns() + silence_ms * 1000000LL;
-    while (now_ns() < t_end) drain(1);
+    quiet_ms(silence_ms);
+    if (resume > 0) {
+        t = now_ns();
+        for (long i = 0; i < resume; ++i) {
+            sleep_until(t);
+            const fw_can_frame f = state_frame(good + silence_ms + i);
+            put_frame(&f);
+            st.resumed_states++;
+            st.last_seq = good + silence_ms + i;
+            drain(0);
+            t += period;
+        }
+        quiet_ms(tail_ms);
+    }
     print_json();
     return 0;
 }
@@ -325,12 +350,12 @@ static int run_junk(long after_states, double timeout_s)
 int main(int argc, char **argv)
 {
     const char *iface = "vcan0", *mode = NULL;
-    long good = 700, silence_ms = 400, after = 2000, bad = 1;
+    long good = 700, silence_ms = 400, after = 2000, bad = 1, resume = 0, tail_ms = -1;
     double timeout_s = 120;
     for (int i = 1; i < argc; ++i) {
         if (!strcmp(argv[i], "--help") || !strcmp(argv[i], "-h")) {
             printf("usage: can_inject --mode plant|junk [--iface vcan0] [--good N] [--silence-ms MS] [--bad 0|1]\n"
-                   "                  [--after-states N] [--timeout S]\n");
+                   "                  [--resume N] [--tail-ms MS] [--after-states N] [--timeout S]\n");
             return 0;
         }
         if (i + 1 >= argc) {
@@ -344,13 +369,16 @@ int main(int argc, char **argv)
         else if (!strcmp(argv[i - 1], "--silence-ms")) silence_ms = atol(v);
         else if (!strcmp(argv[i - 1], "--after-states")) after = atol(v);
         else if (!strcmp(argv[i - 1], "--bad")) bad = atol(v);
+        else if (!strcmp(argv[i - 1], "--resume")) resume = atol(v);
+        else if (!strcmp(argv[i - 1], "--tail-ms")) tail_ms = atol(v);
         else if (!strcmp(argv[i - 1], "--timeout")) timeout_s = atof(v);
         else {
             fprintf(stderr, "can_inject: unknown option %s\n", argv[i - 1]);
             return 2;
         }
     }
-    if (!mode || (strcmp(mode, "plant") && strcmp(mode, "junk")) || good < 500 || silence_ms < 0 || after < 10) {
+    if (!mode || (strcmp(mode, "plant") && strcmp(mode, "junk")) || good < 500 || silence_ms < 0 || after < 10 ||
+        resume < 0) {
         fprintf(stderr, "can_inject: --mode plant|junk required (--good >= 500, --after-states >= 10)\n");
         return 2;
     }
@@ -360,5 +388,5 @@ int main(int argc, char **argv)
     g_cfg.period_s = 1e-3;
     g_sock = open_bus(iface);
     if (g_sock < 0) return 1;
-    return !strcmp(mode, "plant") ? run_plant(good, silence_ms, bad != 0) : run_junk(after, timeout_s);
+    return !strcmp(mode, "plant") ? run_plant(good, silence_ms, bad != 0, resume, tail_ms < 0 ? silence_ms : tail_ms) : run_junk(after, timeout_s);
 }

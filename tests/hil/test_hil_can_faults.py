@@ -112,6 +112,19 @@ def test_state_loss_on_the_bus_faults_stale_state_with_safe_commands(vm):
     assert inj["cmds_safe_nonzero"] <= 2 * 100, inj
 
 
+def test_after_a_100_state_silence_the_firmware_seq_and_time_are_the_plants(vm):
+    """The states after the silence (seq 600..799: 100 were never sent) are
+    taken with the plant's seq and time: the 16-bit STATE_FD counter tells
+    100 lost states from stale data, where a 4-bit one would have unwrapped
+    them 96 states short (t 0.703 s for the plant's 0.799 s)."""
+    inj = vm["inj_S"]
+    assert inj["good_states"] == 500 and inj["resumed_states"] == 200 and inj["last_seq"] == 799, inj
+    last = statuses(vm["log_S"])[-1]
+    assert last.states_received == 700, vm["fw_S"]        # every resumed state taken, none refused as stale
+    assert last.frames_stale == 0 and last.frames_repeated == 0
+    assert last.t_us == inj["last_seq"] * 1000, (last.t_us, vm["fw_S"])
+
+
 def test_zero_heap_calls_over_10000_ticks_over_can_with_junk_injected(vm):
     m = re.match(r"calls=(\d+) ticks=(\d+)", vm["heap"])
     assert m, vm["heap"]

@@ -88,7 +88,7 @@ def test_pi_sat_over_vcan_matches_its_lcm_run(tmp_path):
     assert len(frames["state"]) >= 4000 and len(frames["command"]) >= 3990
     for i, v in enumerate(frames["state"][:4001]):
         t = truth[i]
-        assert v["COUNTER"] == i % 16
+        assert v["COUNTER"] == i % 65536          # STATE_FD: a 16-bit counter
         for j in range(2):
             assert abs(v[f"Q_{j + 1}"] - t.q_rad[j]) <= 0.5e-5 + 1e-9, (i, j)
             assert abs(v[f"QD_{j + 1}"] - t.qd_rad_s[j]) <= 0.5e-4 + 1e-9, (i, j)

@@ -328,14 +328,13 @@ def check_log_complete(cell, ctx=""):
         # (and the states flushed at the end by a delay)
         # (realtime: the firmware's own clock runs on after the plant's end, a
         # few ticks, more under TCG: measured 12; bounded by the stale limit)
-        # (lockstep, and the watchdog's tick: the firmware's plant time over CAN
-        # comes from the 4-bit frame counter, which loses 96 of a bus-off's
-        # 100 silent states, so its --duration ends 96 states after the plant
-        # and it stops on its lockstep timeout with one more answer; every
-        # other lockstep tick answers a state received)
+        # (lockstep: every tick answers a state received, and the run ends on
+        # the state that carries the plant's end time)
         st = cell["status"]
-        late = (1 + int(cell["counts"].get("flushed_at_end", 0)) + max(0, st["ticks"] - st["states_received"])
+        late = (1 + int(cell["counts"].get("flushed_at_end", 0))
                 if cell["clock"] == "lockstep" else STALE_TICKS + 5)
+        if cell["clock"] == "lockstep":   # no tick waited out the lockstep timeout
+            assert st["ticks"] == st["states_received"], (st["ticks"], st["states_received"], ctx)
         assert sent - late <= got <= sent, (sent, got, ctx)
         return
     cmd = next(v for k, v in cell["messages"].items() if k.endswith("COMMAND"))

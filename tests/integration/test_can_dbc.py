@@ -191,7 +191,7 @@ def test_states_and_commands_from_the_c_codec_decode_with_cantools(harness, cant
             q, qd = a, b
             assert len(got) == (1 if variant else n)
             for _, (name, _, _, sig) in got:
-                assert sig["COUNTER"] == seq % 16
+                assert sig["COUNTER"] == seq % counter_mod(variant)
             if variant:
                 sig = got[0][1][3]
                 pairs = [(sig[f"Q_{j + 1}"], sig[f"QD_{j + 1}"]) for j in range(n)]
@@ -217,15 +217,20 @@ def test_states_and_commands_from_the_c_codec_decode_with_cantools(harness, cant
     assert checked > 200
 
 
+def counter_mod(variant):
+    """A state frame's COUNTER is the seq mod 16 (classic) or mod 65536 (STATE_FD: 16 bits)."""
+    return 65536 if variant else 16
+
+
 def test_c_codec_decodes_states_that_cantools_encodes(harness, cantools_py):
     rng = random.Random(7)
     enc, plan = [], []
     for robot, code, n, variant in cases():
-        seq = rng.randrange(16, 10**5)
+        seq = rng.randrange(16, 10**6)
         q = [round(rng.uniform(-80, 80), 5) for _ in range(n)]
         qd = [round(rng.uniform(-50, 50), 4) for _ in range(n)]
         if variant:
-            sigs = {"COUNTER": seq % 16}
+            sigs = {"COUNTER": seq % counter_mod(variant)}
             for j in range(n):
                 sigs[f"Q_{j + 1}"], sigs[f"QD_{j + 1}"] = q[j], qd[j]
             enc.append((f"{robot}_STATE_FD_{n}J", sigs))
@@ -244,7 +249,7 @@ def test_c_codec_decodes_states_that_cantools_encodes(harness, cantools_py):
     for line, (code, n, variant, k, seq, q, qd) in zip(out, plan):
         v = line.split()
         assert int(v[0]) == 1, (code, n, variant, line)   # FW_CAN_READY
-        assert int(v[1]) == seq % 16                       # the first set gives its counter
+        assert int(v[1]) == seq % counter_mod(variant)     # the first set gives its counter
         got = list(map(float, v[2:]))
         for j in range(n):
             assert abs(got[2 * j] - q[j]) <= Q_RES / 2, (code, n, variant, j)
@@ -270,7 +275,7 @@ def test_c_codec_frames_are_the_cantools_encoding_byte_for_byte(harness, cantool
     for robot, code, n, variant in cases():
         for _ in range(10):
             seq = rng.randrange(0, 10**6)
-            values = {"COUNTER": seq % 16}
+            values = {"COUNTER": seq % counter_mod(variant)}
             q = [rng.uniform(-83.8, 83.8) for _ in range(n)]
             qd = [rng.uniform(-52.4, 52.4) for _ in range(n)]
             for j in range(n):

@@ -45,7 +45,7 @@ TEST(DbcAgree, FirmwareStateFramesDecodeByTheDbc) {
           ASSERT_NE(nullptr, m) << f[i].id;
           ASSERT_EQ(m->length, f[i].len);
           const auto v = rcs::dbc_decode(*m, f[i].data, f[i].len);
-          EXPECT_EQ(v.at("COUNTER"), k % 16);
+          EXPECT_EQ(v.at("COUNTER"), k % (variant ? 65536 : 16));   // STATE_FD: 16 bits
           if (m->signal("Q")) {   // one joint per classic frame
             EXPECT_NEAR(v.at("Q"), s.q_rad[joint], 0.5e-5 + 1e-12);
             EXPECT_NEAR(v.at("QD"), s.qd_rad_s[joint], 0.5e-4 + 1e-12);
@@ -147,7 +147,7 @@ TEST(DbcAgree, FirmwareFramesAreTheDbcEncodingBitForBit) {
         fw_state s{};
         s.n = l.n;
         s.seq = static_cast<int64_t>(rng() >> 1);
-        tick["COUNTER"] = static_cast<double>(s.seq % 16);
+        tick["COUNTER"] = static_cast<double>(s.seq % (variant ? 65536 : 16));
         for (int j = 0; j < l.n; ++j) {
           s.q_rad[j] = tick["Q_" + std::to_string(j + 1)] = pick(rng, FW_CAN_Q_RES, FW_CAN_Q_RAW_MAX, false);
           s.qd_rad_s[j] = tick["QD_" + std::to_string(j + 1)] = pick(rng, FW_CAN_QD_RES, FW_CAN_QD_RAW_MAX, false);
@@ -203,7 +203,7 @@ TEST(DbcAgree, DbcFramesDecodeInTheFirmwareToTheDbcValues) {
       ASSERT_EQ(0, fw_can_rx_init(&crx, &cfg));
       for (int k = 0; k < 300; ++k) {
         // Raw values straight from the DBC's ranges, scaled as the DBC scales them.
-        Values tick{{"COUNTER", k % 16}}, cmd{{"COUNTER", (k + 5) % 16}, {"STATE_ECHO", k % 16}, {"MODE", k % 3 == 0}};
+        Values tick{{"COUNTER", k % (variant ? 65536 : 16)}}, cmd{{"COUNTER", (k + 5) % 16}, {"STATE_ECHO", k % 16}, {"MODE", k % 3 == 0}};
         for (int j = 0; j < l.n; ++j) {
           tick["Q_" + std::to_string(j + 1)] = pick(rng, FW_CAN_Q_RES, FW_CAN_Q_RAW_MAX, false);
           tick["QD_" + std::to_string(j + 1)] = pick(rng, FW_CAN_QD_RES, FW_CAN_QD_RAW_MAX, false);
@@ -241,7 +241,7 @@ TEST(DbcAgree, DbcFramesDecodeInTheFirmwareToTheDbcValues) {
           EXPECT_EQ(out.q_rad[j], got_state.at("Q_" + std::to_string(j + 1))) << k << " " << j;
           EXPECT_EQ(out.qd_rad_s[j], got_state.at("QD_" + std::to_string(j + 1))) << k << " " << j;
         }
-        EXPECT_EQ(out.seq % 16, k % 16);
+        EXPECT_EQ(out.seq, k);   // unwrapped from the counters (the first set gives its counter, 0)
         EXPECT_EQ(static_cast<int>(cout.mode), static_cast<int>(got_cmd.at("MODE")));
         EXPECT_EQ(cout.state_seq, k);
         if (l.robot == FW_CAN_ROBOT_XJOINT) {

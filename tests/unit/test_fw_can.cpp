@@ -398,6 +398,107 @@ TEST_F(Rx, CounterBehindTheLastSetIsStaleAndRejected)
     EXPECT_EQ(out.seq, 35 - 16);
 }
 
+TEST(Codec, FdStateFrameCarriesASixteenBitCounter)
+{
+    auto c = cfg_of(FW_CAN_ROBOT_ARM2, FW_CAN_FDBUS);
+    fw_state s{};
+    s.seq = 0x12345;   // counter 0x2345 (seq mod 65536)
+    s.n = 2;
+    s.q_rad[0] = -1e-5;   // raw 0xFFFFFF
+    s.qd_rad_s[0] = 0;
+    s.q_rad[1] = 0x0ABCDE * 1e-5;
+    s.qd_rad_s[1] = 1e-4;  // raw 1
+    fw_can_frame f[FW_CAN_MAX_FRAMES];
+    int n = 0;
+    ASSERT_EQ(fw_can_encode_state(&c, &s, f, FW_CAN_MAX_FRAMES, &n), 0);
+    ASSERT_EQ(n, 1);
+    EXPECT_EQ(f[0].id, 0x152u);
+    ASSERT_EQ(f[0].len, 16);   // 16 + 2 x 44 = 104 bits = 13 bytes -> CAN FD 16
+    // 0x2345 @0, 0xFFFFFF @16, 0 @40, 0x0ABCDE @60, 1 @84, then zeros
+    const uint8_t want[16] = {0x45, 0x23, 0xFF, 0xFF, 0xFF, 0x00, 0x00, 0xE0,
+                              0xCD, 0xAB, 0x10, 0x00, 0x00, 0x00, 0x00, 0x00};
+    EXPECT_EQ(std::memcmp(f[0].data, want, 16), 0);
+}
+
+// CAN FD: one state frame with a 16-bit counter. Lost states and stale data
+// are told apart over half the counter's range, so seq and t stay the
+// plant's across a silence (the classic 4-bit counter loses 96 of 100).
+class RxFd : public ::testing::Test {
+protected:
+    fw_can_cfg c = cfg_of(FW_CAN_ROBOT_ARM2, FW_CAN_FDBUS);
+    fw_can_rx rx{};
+    fw_state out{};
+    void SetUp() override { ASSERT_EQ(fw_can_rx_init(&rx, &c), 0); }
+    int feed(int64_t seq)
+    {
+        fw_state s{};
+        s.seq = seq;
+        s.n = 2;
+        s.q_rad[0] = 1e-5 * (double)(seq % 1000);
+        fw_can_frame f[FW_CAN_MAX_FRAMES];
+        int nf = 0;
+        EXPECT_EQ(fw_can_encode_state(&c, &s, f, FW_CAN_MAX_FRAMES, &nf), 0);
+        EXPECT_EQ(nf, 1);
+        return fw_can_rx_state(&rx, &f[0], &out);
+    }
+};
+
+TEST_F(RxFd, AHundredStateSilenceKeepsSeqAndTimeInStep)
+{
+    EXPECT_EQ(feed(500), FW_CAN_READY);
+    EXPECT_EQ(feed(501), FW_CAN_READY);
+    EXPECT_EQ(feed(602), FW_CAN_READY | FW_CAN_SKIPPED);   // 100 states lost
+    EXPECT_EQ(out.seq, 602);
+    EXPECT_NEAR(out.t_s, 0.602, 1e-12);
+    EXPECT_NEAR(out.q_rad[0], 602e-5, 1e-12);
+    EXPECT_EQ(rx.missed, 100);
+    EXPECT_EQ(feed(603), FW_CAN_READY);
+    EXPECT_EQ(out.seq, 603);
+}
+
+TEST_F(RxFd, StaleDataIsToldFromLostStates)
+{
+    EXPECT_EQ(feed(1000), FW_CAN_READY);
+    // replayed or reordered states from 1, 8, 100 and 32767 ticks ago: stale
+    for (int64_t back : {1, 8, 100, 32767}) EXPECT_EQ(feed(1000 - back), FW_CAN_E_STALE) << back;
+    EXPECT_EQ(rx.stale, 4);
+    EXPECT_EQ(feed(1000), FW_CAN_E_REPEATED);
+    // 32767 lost states (step 32768) are still new data ...
+    EXPECT_EQ(feed(1000 + 32768), FW_CAN_READY | FW_CAN_SKIPPED);
+    EXPECT_EQ(out.seq, 1000 + 32768);
+    EXPECT_EQ(rx.missed, 32767);
+    // ... one more (step 32769) is behind by 32767: refused as stale
+    EXPECT_EQ(feed(1000 + 32768 + 32769), FW_CAN_E_STALE);
+    // 65536 later the counter repeats: indistinguishable from a repeat
+    EXPECT_EQ(feed(1000 + 32768 + 65536), FW_CAN_E_REPEATED);
+}
+
+TEST_F(RxFd, SeqUnwrapsThroughTheCounterWrap)
+{
+    for (int64_t s = 65530; s < 65550; ++s) {
+        ASSERT_EQ(feed(s), FW_CAN_READY) << s;
+        EXPECT_EQ(out.seq, s);   // the first set gives its counter, 65530
+    }
+    EXPECT_EQ(feed(65549 + 40), FW_CAN_READY | FW_CAN_SKIPPED);   // a gap across no wrap
+    EXPECT_EQ(out.seq, 65589);
+    // a gap across the next wrap (131072): 200 lost
+    for (int64_t s = 65590; s < 131000; ++s) ASSERT_EQ(feed(s), FW_CAN_READY) << s;
+    EXPECT_EQ(feed(131000 + 201), FW_CAN_READY | FW_CAN_SKIPPED);
+    EXPECT_EQ(out.seq, 131201);
+    EXPECT_NEAR(out.t_s, 131.201, 1e-9);
+}
+
+TEST_F(Rx, ClassicCounterLosesAMultipleOfSixteenAcrossALongSilence)
+{
+    // The same 100-state silence over classic frames: the 4-bit counter comes
+    // round 6 times, the states come in again 96 short (STATE_FD's counter
+    // keeps them in step: RxFd above).
+    EXPECT_EQ(feed(4), FW_CAN_READY);
+    EXPECT_EQ(feed(105), FW_CAN_READY | FW_CAN_SKIPPED);   // counter step 5: 4 lost, it says
+    EXPECT_EQ(out.seq, 105 - 96);
+    EXPECT_EQ(rx.missed, 4);
+}
+
 TEST_F(Rx, SeqUnwrapsThroughTheCounterWrap)
 {
     for (int64_t s = 13; s < 40; ++s) {
