@@ -205,42 +205,58 @@ int fw_ctrl_reset(const fw_ctrl_config *c, fw_ctrl_data *d)
     return 1;
 }
 
+/* The one place a command is filled: mode and values (arms: n torques,
+ * remembered as the last command; the tendon robot: its tensions), answering
+ * the last state. */
+static int emit(const fw_ctrl_config *c, fw_ctrl_data *d, fw_command_mode mode, const double *values,
+                fw_command *cmd)
+{
+    const int tendon = c->kind == FW_CTRL_TENDON;
+    const int n = c->model->n;
+    cmd->state_seq = d->last.seq;
+    cmd->t_s = d->last.t_s;
+    cmd->mode = mode;
+    cmd->n = tendon ? 0 : n;
+    cmd->num_tendons = tendon ? FW_MAX_TENDONS : 0;
+    for (int i = 0; i < FW_MAX_JOINTS; ++i) cmd->tau_nm[i] = 0.0;
+    for (int i = 0; i < FW_MAX_TENDONS; ++i) cmd->tension_n[i] = tendon ? values[i] : 0.0;
+    if (tendon) return 1;
+    for (int i = 0; i < n; ++i) {
+        cmd->tau_nm[i] = values[i];
+        d->tau_cmd_nm[i] = values[i];
+    }
+    d->have_cmd = 1;
+    return 1;
+}
+
 /* The safe reaction (fw_limits.h): an arm ramps the last command to zero
  * over safe_ramp_ticks with damping -D qd on ticks with a measured state; the
  * tendon robot holds the minimum tensions (tendons must stay taut). */
-static void safe_command(const fw_ctrl_config *c, fw_ctrl_data *d, int n, const double *qd, fw_command *cmd)
+static int emit_safe(const fw_ctrl_config *c, fw_ctrl_data *d, const double *qd, fw_command *cmd)
 {
-    cmd->state_seq = d->last.seq;
-    cmd->t_s = d->last.t_s;
-    cmd->mode = FW_MODE_SAFE;
-    for (int i = 0; i < FW_MAX_JOINTS; ++i) cmd->tau_nm[i] = 0.0;
-    const int tendon = c->kind == FW_CTRL_TENDON;
-    cmd->n = tendon ? 0 : n;
-    cmd->num_tendons = tendon ? FW_MAX_TENDONS : 0;
-    for (int i = 0; i < FW_MAX_TENDONS; ++i) cmd->tension_n[i] = tendon ? c->tendon.f_min_n : 0.0;
+    double u[FW_MAX_JOINTS];
     const int j = d->safe_cmds > 1000000 ? 1000000 : (int)d->safe_cmds;
     d->safe_cmds++;
-    if (tendon) return;
-    for (int i = 0; i < n; ++i) {
-        cmd->tau_nm[i] = fw_safe_ramp(j, c->safe_ramp_ticks, d->tau_fault_nm[i], c->safe_damping_nm_s_rad[i],
-                                      qd ? qd[i] : 0.0, c->model->tau_max_nm[i]);
-        d->tau_cmd_nm[i] = cmd->tau_nm[i];
+    if (c->kind == FW_CTRL_TENDON) {
+        for (int i = 0; i < FW_MAX_TENDONS; ++i) u[i] = c->tendon.f_min_n;
+    } else {
+        for (int i = 0; i < c->model->n; ++i)
+            u[i] = fw_safe_ramp(j, c->safe_ramp_ticks, d->tau_fault_nm[i], c->safe_damping_nm_s_rad[i],
+                                qd ? qd[i] : 0.0, c->model->tau_max_nm[i]);
     }
-    d->have_cmd = 1;
+    return emit(c, d, FW_MODE_SAFE, u, cmd);
 }
 
-int fw_ctrl_tick(const fw_ctrl_config *c, fw_ctrl_data *d, const fw_state *fresh, fw_command *cmd)
+/* Phase 1, take the state: a fresh one (of the right size and newer than the
+ * last) becomes the last state, a non-finite one latches nonfinite_state;
+ * without one the last state is bridged by constant-velocity extrapolation
+ * (stale_state beyond stale_limit_ticks). *x is the tick's state. Returns 1
+ * when the tick has a fresh, finite state, 0 when it runs on a bridge or the
+ * non-finite one, -1 when there is nothing to answer yet. */
+static int take_state(const fw_ctrl_config *c, fw_ctrl_data *d, const fw_state *fresh, fw_state *x)
 {
-    const int n = c->model->n;
-    const int arm = c->kind != FW_CTRL_TENDON;
-    fw_state x;
-    int measured = 0;                    /* this tick has a fresh, finite state */
-    if (!d->configured) return 0;
-    d->ticks++;
-
-    /* 1. read state, check freshness */
-    /* a state of the wrong size or not newer than the last is no state */
-    if (fresh && fresh->n == n && (!d->have_state || fresh->seq > d->last.seq)) {
+    int measured = 0;
+    if (fresh && fresh->n == c->model->n && (!d->have_state || fresh->seq > d->last.seq)) {
         if (!state_finite(fresh)) {
             d->have_state = 1;           /* answer it with the safe command */
             d->last.seq = fresh->seq;
@@ -257,45 +273,51 @@ int fw_ctrl_tick(const fw_ctrl_config *c, fw_ctrl_data *d, const fw_state *fresh
         d->misses = 0;
         d->fresh_ticks++;
         fw_window_push(&d->link, 1);
-        x = d->last;
+        *x = d->last;
     } else {
-        if (!d->have_state) return 0;    /* nothing to answer yet */
+        if (!d->have_state) return -1;
         d->misses++;
         fw_window_push(&d->link, 0);
         if (d->misses > c->stale_limit_ticks) fw_ctrl_fault(d, FW_FAULT_STALE_STATE);
-        /* bridge: constant-velocity extrapolation of the last state */
-        x = d->last;
+        *x = d->last;
         const double dt = c->period_s * (double)d->misses;
-        x.t_s += dt;
-        for (int i = 0; i < n; ++i) x.q_rad[i] += x.qd_rad_s[i] * dt;
+        x->t_s += dt;
+        for (int i = 0; i < c->model->n; ++i) x->q_rad[i] += x->qd_rad_s[i] * dt;
         if (d->state != FW_RUN_FAULT) d->bridged_ticks++;
     }
     fw_window_push(&d->overrun, 0);
     if (d->state == FW_RUN_INIT) { d->state = FW_RUN_ARMED; d->armed_ticks = 0; }
+    return measured;
+}
 
-    /* 2. check the measured state and the link */
-    if (measured && arm) {
-        if (!joints_inside(c, &x)) fw_ctrl_fault(d, FW_FAULT_JOINT_LIMIT);
-        else if (!velocities_inside(c, &x)) fw_ctrl_fault(d, FW_FAULT_VELOCITY_LIMIT);
+/* Phase 2, check it: the measured state against the limits, the link's
+ * quality; then the arming count (armed -> running after arm_ticks fresh
+ * ticks in a row). Returns 1 when the tick is in fault. */
+static int check_state(const fw_ctrl_config *c, fw_ctrl_data *d, const fw_state *x, int measured)
+{
+    if (measured && c->kind != FW_CTRL_TENDON) {
+        if (!joints_inside(c, x)) fw_ctrl_fault(d, FW_FAULT_JOINT_LIMIT);
+        else if (!velocities_inside(c, x)) fw_ctrl_fault(d, FW_FAULT_VELOCITY_LIMIT);
     }
     if (measured && frozen(c, d)) fw_ctrl_fault(d, FW_FAULT_FROZEN_STATE);
     if (link_poor(c, d)) fw_ctrl_fault(d, FW_FAULT_LINK_QUALITY);
-    if (d->state == FW_RUN_FAULT) {
-        safe_command(c, d, n, measured ? x.qd_rad_s : NULL, cmd);
-        return 1;
-    }
+    if (d->state == FW_RUN_FAULT) return 1;
     if (d->state == FW_RUN_ARMED) {
         d->armed_ticks = measured ? d->armed_ticks + 1 : 0;
         if (d->armed_ticks > c->arm_ticks) d->state = FW_RUN_RUNNING;
     }
+    return 0;
+}
 
-    /* 3. setpoint at the tick's plant time. The trajectory's time origin is
-     * the first state, and the armed ticks already track it: it starts at
-     * rest at the plant's pose, so they hold the start (and every scenario's
-     * figures stay those measured before the state machine). After a reset
-     * the pose of the reset is held (ARMED and RUNNING). The tendon robot's
-     * open loop plays its tensions by plant time. */
-    const double t_traj = x.t_s - d->t_start_s;
+/* Phase 3, the setpoint at the tick's plant time. The trajectory's time
+ * origin is the first state, and the armed ticks already track it: it starts
+ * at rest at the plant's pose, so they hold the start (and every scenario's
+ * figures stay those measured before the state machine). After a reset the
+ * pose of the reset is held (ARMED and RUNNING). The tendon robot's open loop
+ * plays its tensions by plant time. */
+static void setpoint(const fw_ctrl_config *c, fw_ctrl_data *d, const fw_state *x)
+{
+    const double t_traj = x->t_s - d->t_start_s;
     const int open_loop = c->kind == FW_CTRL_TENDON && c->tendon.open_loop;
     if (!open_loop && d->hold) {
         fw_traj_eval(&c->traj, 0.0, &d->sp);
@@ -308,49 +330,51 @@ int fw_ctrl_tick(const fw_ctrl_config *c, fw_ctrl_data *d, const fw_state *fresh
     } else {
         fw_traj_eval(&c->traj, t_traj, &d->sp);
     }
+}
 
-    if (c->kind == FW_CTRL_TENDON) {
-        const fw_tendon_verdict v = fw_tendon_law(&c->model->u.xjoint, &c->tendon, &d->tendon, &x, &d->sp);
-        if (d->tendon.f.saturated) d->tension_saturations++;
-        if (v != FW_TENDON_OK || !fw_all_finite(FW_MAX_TENDONS, d->tendon.f.f_n)) {
-            fw_ctrl_fault(d, v == FW_TENDON_PINNED ? FW_FAULT_TENSION_LIMIT
-                             : v == FW_TENDON_OUTPUT_ERROR ? FW_FAULT_OUTPUT_ERROR
-                             : v == FW_TENDON_SINGULAR ? FW_FAULT_MODEL : FW_FAULT_NONFINITE_COMMAND);
-            safe_command(c, d, n, NULL, cmd);
-            return 1;
-        }
-        cmd->state_seq = d->last.seq;
-        cmd->t_s = d->last.t_s;
-        cmd->n = 0;
-        cmd->mode = FW_MODE_TORQUE;
-        for (int i = 0; i < FW_MAX_JOINTS; ++i) cmd->tau_nm[i] = 0.0;
-        cmd->num_tendons = FW_MAX_TENDONS;
-        for (int i = 0; i < FW_MAX_TENDONS; ++i) cmd->tension_n[i] = d->tendon.f.f_n[i];
-        return 1;
-    }
+/* Phase 4, the law of the tendon robot (eqs. 6-9 of its paper, fw_tendon.h):
+ * the tensions in d->tendon.f, or the fault its verdict names (0 / 1). */
+static int tendon_law(const fw_ctrl_config *c, fw_ctrl_data *d, const fw_state *x)
+{
+    const fw_tendon_verdict v = fw_tendon_law(&c->model->u.xjoint, &c->tendon, &d->tendon, x, &d->sp);
+    if (d->tendon.f.saturated) d->tension_saturations++;
+    if (v == FW_TENDON_OK && fw_all_finite(FW_MAX_TENDONS, d->tendon.f.f_n)) return 0;
+    fw_ctrl_fault(d, v == FW_TENDON_PINNED ? FW_FAULT_TENSION_LIMIT
+                     : v == FW_TENDON_OUTPUT_ERROR ? FW_FAULT_OUTPUT_ERROR
+                     : v == FW_TENDON_SINGULAR ? FW_FAULT_MODEL : FW_FAULT_NONFINITE_COMMAND);
+    return 1;
+}
 
-    /* 4. control law: a reference acceleration v, then u = H^ v + h^ by one
-     * inverse-dynamics pass of the nominal model (RNE for serial arms) */
+/* Phase 4, the law of an arm: a reference acceleration v (sliding mode,
+ * fw_smc.h, or computed torque + PD), then u = H^ v + h^ by one
+ * inverse-dynamics pass of the nominal model (RNE for serial arms) into
+ * d->tau_raw_nm. */
+static void arm_law(const fw_ctrl_config *c, fw_ctrl_data *d, const fw_state *x)
+{
     double v[FW_MAX_JOINTS];
     if (c->kind == FW_CTRL_SMC) {
-        fw_smc_reference(&c->smc, &d->smc, &x, &d->sp, v, d->S, d->rho);
+        fw_smc_reference(&c->smc, &d->smc, x, &d->sp, v, d->S, d->rho);
     } else {
-        for (int i = 0; i < n; ++i) {
-            const double e = d->sp.q_rad[i] - x.q_rad[i], ed = d->sp.qd_rad_s[i] - x.qd_rad_s[i];
+        for (int i = 0; i < c->model->n; ++i) {
+            const double e = d->sp.q_rad[i] - x->q_rad[i], ed = d->sp.qd_rad_s[i] - x->qd_rad_s[i];
             v[i] = d->sp.qdd_rad_s2[i] + c->ctc.kp[i] * e + c->ctc.kd[i] * ed;
             d->S[i] = 0.0;
             d->rho[i] = 0.0;
         }
     }
-    fw_model_inverse_dynamics(c->model, x.q_rad, x.qd_rad_s, v, d->tau_raw_nm);
+    fw_model_inverse_dynamics(c->model, x->q_rad, x->qd_rad_s, v, d->tau_raw_nm);
+}
 
-    /* 5. check, saturate and rate-limit; every clamp is counted */
+/* Phase 5, saturate: d->tau_raw_nm checked finite, clamped to tau_max and
+ * rate-limited into tau; every clamp is counted. A non-finite torque or a
+ * clamp acting longer than torque_limit_ticks is a fault (returns 1). */
+static int saturate(const fw_ctrl_config *c, fw_ctrl_data *d, double *tau)
+{
+    const int n = c->model->n;
     if (!fw_all_finite(n, d->tau_raw_nm)) {
         fw_ctrl_fault(d, FW_FAULT_NONFINITE_COMMAND);
-        safe_command(c, d, n, measured ? x.qd_rad_s : NULL, cmd);
         return 1;
     }
-    double tau[FW_MAX_JOINTS];
     int pinned = 0;
     for (int i = 0; i < n; ++i) {
         const double lim = c->model->tau_max_nm[i];
@@ -368,22 +392,26 @@ int fw_ctrl_tick(const fw_ctrl_config *c, fw_ctrl_data *d, const fw_state *fresh
         }
         tau[i] = t;
     }
-    if (pinned) {
-        fw_ctrl_fault(d, FW_FAULT_TORQUE_LIMIT);
-        safe_command(c, d, n, measured ? x.qd_rad_s : NULL, cmd);
-        return 1;
+    if (pinned) fw_ctrl_fault(d, FW_FAULT_TORQUE_LIMIT);
+    return pinned;
+}
+
+int fw_ctrl_tick(const fw_ctrl_config *c, fw_ctrl_data *d, const fw_state *fresh, fw_command *cmd)
+{
+    fw_state x;
+    if (!d->configured) return 0;
+    d->ticks++;
+    const int measured = take_state(c, d, fresh, &x);
+    if (measured < 0) return 0;                      /* nothing to answer yet */
+    const double *qd = measured ? x.qd_rad_s : NULL; /* the safe ramp's damping input */
+    if (check_state(c, d, &x, measured)) return emit_safe(c, d, qd, cmd);
+    setpoint(c, d, &x);
+    if (c->kind == FW_CTRL_TENDON) {
+        if (tendon_law(c, d, &x)) return emit_safe(c, d, NULL, cmd);
+        return emit(c, d, FW_MODE_TORQUE, d->tendon.f.f_n, cmd);
     }
-    cmd->state_seq = d->last.seq;
-    cmd->t_s = d->last.t_s;
-    cmd->n = n;
-    cmd->mode = FW_MODE_TORQUE;
-    cmd->num_tendons = 0;
-    for (int i = 0; i < FW_MAX_TENDONS; ++i) cmd->tension_n[i] = 0.0;
-    for (int i = 0; i < FW_MAX_JOINTS; ++i) cmd->tau_nm[i] = 0.0;
-    for (int i = 0; i < n; ++i) {
-        cmd->tau_nm[i] = tau[i];
-        d->tau_cmd_nm[i] = tau[i];
-    }
-    d->have_cmd = 1;
-    return 1;
+    arm_law(c, d, &x);
+    double tau[FW_MAX_JOINTS];
+    if (saturate(c, d, tau)) return emit_safe(c, d, qd, cmd);
+    return emit(c, d, FW_MODE_TORQUE, tau, cmd);
 }
