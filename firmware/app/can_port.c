@@ -210,9 +210,3 @@ int fw_can_port_open(const char *iface, const fw_can_cfg *cfg, fw_port *port, ch
     port->send_command = send_command;
     return 0;
 }
-
-void fw_can_port_close(void)
-{
-    if (g_can.fd >= 0) close(g_can.fd);
-    g_can.fd = -1;
-}

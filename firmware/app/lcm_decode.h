@@ -1,5 +1,5 @@
 /* Decoding and checking of a received ARM_STATE buffer, apart from the LCM
- * link (lcm_link.c) so that the fuzz target (tests/fuzz/fuzz_lcm_state.c)
+ * port (lcm_port.c) so that the fuzz target (tests/fuzz/fuzz_lcm_state.c)
  * runs exactly the code the firmware runs on bytes from the network. */
 #ifndef FW_LCM_DECODE_H
 #define FW_LCM_DECODE_H
@@ -8,7 +8,7 @@
 
 #include "fw_types.h"
 
-/* What the link knows when a state arrives. */
+/* What the port knows when a state arrives. */
 typedef struct {
     int n;                       /* joints of the robot */
     int have_any;                /* a state has been accepted */

@@ -25,7 +25,7 @@
 #include "fw_limits.h"
 #include "fw_smc.h"
 #include "fw_timing.h"
-#include "lcm_link.h"
+#include "lcm_port.h"
 #include "fw_setup.h"
 #include "param_file.h"
 #include "robot_load.h"

@@ -1,6 +1,6 @@
-/* The firmware's link to the plant: states in, commands out. The control code
- * sees only fw_state / fw_command; an implementation per transport (LCM now,
- * SocketCAN next). */
+/* The firmware's port to the plant (the transport seam): states in,
+ * commands out. The control code sees only fw_state / fw_command; one
+ * implementation per transport (lcm_port.c, can_port.c). */
 #ifndef FW_PORT_H
 #define FW_PORT_H
 

@@ -14,16 +14,6 @@ void fw_matvec(int n, const double *A, const double *x, double *y)
     }
 }
 
-void fw_matmul(int n, const double *A, const double *B, double *C)
-{
-    for (int i = 0; i < n; ++i)
-        for (int j = 0; j < n; ++j) {
-            double s = 0.0;
-            for (int k = 0; k < n; ++k) s += A[i * n + k] * B[k * n + j];
-            C[i * n + j] = s;
-        }
-}
-
 int fw_cholesky(int n, const double *A, double *L)
 {
     memset(L, 0, sizeof(double) * (size_t)(n * n));

@@ -7,8 +7,6 @@
 
 /* y = A x for an n x n matrix. */
 void fw_matvec(int n, const double *A, const double *x, double *y);
-/* C = A B for n x n matrices (C must not alias A or B). */
-void fw_matmul(int n, const double *A, const double *B, double *C);
 /* Cholesky factor L (lower) of a symmetric positive definite A; returns 0, or
  * -1 when A is not positive definite (or not finite). */
 int fw_cholesky(int n, const double *A, double *L);

@@ -26,11 +26,6 @@ double fw_smc_pi_sat(double sigma, double KI, double Ts_s, double *integral)
     return sigma + KI * (*integral);
 }
 
-void fw_smc_reset(fw_smc_data *d)
-{
-    memset(d, 0, sizeof(*d));
-}
-
 void fw_smc_reference(const fw_smc_params *p, fw_smc_data *d, const fw_state *x, const fw_setpoint *sp,
                       double *v, double *S, double *rho)
 {

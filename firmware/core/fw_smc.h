@@ -36,8 +36,6 @@ double fw_smc_sat(double s, double phi);
  * the integral resets to zero, so it restarts from zero on the next entry. */
 double fw_smc_pi_sat(double sigma, double KI, double Ts_s, double *integral);
 
-void fw_smc_reset(fw_smc_data *d);
-
 /* The law as a reference acceleration: v = C e_dot + qdd_d + K rho(S), so that
  * u = H^ v + h^ (one inverse-dynamics pass of the nominal model). S and rho
  * receive the sliding variable and the switching value. */

@@ -34,7 +34,7 @@
 #include "fw_link.h"
 #include "fw_number.h"
 #include "fw_setup.h"
-#include "lcm_link.h"
+#include "lcm_port.h"
 #include "param_file.h"
 #include "robot_load.h"
 

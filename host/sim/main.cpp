@@ -34,7 +34,7 @@
 
 #include <poll.h>
 
-#include "can_link.hpp"
+#include "can_port.hpp"
 #include "faults.hpp"
 #include "plant.hpp"
 #include "rcs/arm_command_t.hpp"
@@ -467,7 +467,7 @@ class Sim {
     status_.clock_mode = o.realtime ? "realtime" : "lockstep";
     build_config();
     if (o.transport == "can") {
-      can_ = std::make_unique<rcs_sim::CanLink>(o.iface, o.dbc, plant.robot(), n_, plant.tendon_driven(),
+      can_ = std::make_unique<rcs_sim::CanPort>(o.iface, o.dbc, plant.robot(), n_, plant.tendon_driven(),
                                                 o.can_variant == "fd");
     } else if (plant.tendon_driven()) {
       lcm_.subscribe("TENDON_COMMAND", &Sim::on_tendon_command, this);
@@ -878,7 +878,7 @@ class Sim {
   rcs::arm_state_t state_{};
   rcs::sim_status_t status_{};
   rcs::param_set_t config_{};
-  std::unique_ptr<rcs_sim::CanLink> can_;
+  std::unique_ptr<rcs_sim::CanPort> can_;
   std::vector<uint8_t> buf_;
   // fault injection (faults.hpp)
   rcs_sim::FaultInjector inj_;

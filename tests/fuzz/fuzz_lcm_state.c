@@ -1,5 +1,5 @@
 /* fuzz_lcm_state: the firmware's decoding of received ARM_STATE messages,
- * fw_lcm_decode_state() (firmware/app/lcm_decode.c, what lcm_link.c runs on
+ * fw_lcm_decode_state() (firmware/app/lcm_decode.c, what lcm_port.c runs on
  * every LCM receive buffer), and the core tick the accepted states go to.
  *
  * Input: byte 0 picks the robot's joint count n = 1 + b % 7; then messages,

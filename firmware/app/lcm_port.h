@@ -3,8 +3,8 @@
  * one lcm-logger file holds the whole run. Encode into static buffers plus
  * lcm_publish(), and raw lcm_subscribe() plus decode into a stack struct:
  * both measured allocation-free (the generated *_publish() mallocs). */
-#ifndef FW_LCM_LINK_H
-#define FW_LCM_LINK_H
+#ifndef FW_LCM_PORT_H
+#define FW_LCM_PORT_H
 
 #include <stdint.h>
 

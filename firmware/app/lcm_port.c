@@ -1,4 +1,4 @@
-#include "lcm_link.h"
+#include "lcm_port.h"
 
 #include <errno.h>
 #include <lcm/lcm.h>

@@ -1,8 +1,9 @@
 // The simulator's side of the CAN bus: it plays the drives and encoders. Frames
 // are coded from firmware/can/rcs.dbc by rcs/dbc.hpp (the simulator reads the
 // protocol, it does not share the firmware's codec). State frames carry
-// COUNTER = seq mod 2^(the signal's bits): 16 classic, 65536 CAN FD; a command names the state it answers by STATE_ECHO and
-// is complete when every command frame of one COUNTER value has arrived.
+// COUNTER = seq mod 2^(the signal's bits): 16 classic, 65536 CAN FD; a
+// command names the state it answers by STATE_ECHO and is complete when
+// every command frame of one COUNTER value has arrived.
 #pragma once
 
 #include <linux/can.h>
@@ -28,11 +29,11 @@
 
 namespace rcs_sim {
 
-class CanLink {
+class CanPort {
  public:
   // robot: the robot file's name (arm2, puma560*, xjoint*); n joints; tendons:
   // commands carry tensions; fd: the CAN FD frame set, else classic.
-  CanLink(const std::string& iface, const std::string& dbc_path, const std::string& robot, int n, bool tendons,
+  CanPort(const std::string& iface, const std::string& dbc_path, const std::string& robot, int n, bool tendons,
           bool fd)
       : dbc_(rcs::load_dbc(dbc_path)), n_(n), tendons_(tendons), fd_(fd) {
     std::string prefix = robot.rfind("puma560", 0) == 0 ? "PUMA560" : robot.rfind("xjoint", 0) == 0 ? "XJOINT" : "ARM2";
@@ -64,7 +65,7 @@ class CanLink {
       throw std::runtime_error("CAN: bind " + iface + ": " + std::strerror(errno));
     fcntl(fd_sock_, F_SETFL, O_NONBLOCK);
   }
-  ~CanLink() {
+  ~CanPort() {
     if (fd_sock_ >= 0) close(fd_sock_);
   }
   int fd() const { return fd_sock_; }
