@@ -1,6 +1,6 @@
 # rcs-mcu: the host side of the firmware image (firmware/mcu), between QEMU's
 # semihosting link and the simulator's LCM channels.
-MCU_BRIDGE_OBJS := $(OBJ)/host/mcu_bridge/rcs_mcu.o $(filter-out $(OBJ)/firmware/app/main.o,$(FW_APP_OBJS)) $(FW_COMMON_OBJS)
+MCU_BRIDGE_OBJS := $(OBJ)/host/mcu_bridge/rcs_mcu.o $(filter-out $(FW_APP_MAIN_OBJS),$(FW_APP_OBJS)) $(FW_COMMON_OBJS)
 
 $(OBJ)/host/mcu_bridge/%.o: host/mcu_bridge/%.c | $(LCM_GEN_STAMP)
 	@mkdir -p $(dir $@)
