@@ -22,7 +22,7 @@ FUZZ_CXXFLAGS = -std=c++17 -O1 -g $(WARN) $(FUZZ_SAN) -fsanitize=fuzzer-no-link 
 
 # The C++ LCM log reader (identification/) is fuzzed when it is there.
 FUZZ_LOG_SRC := $(wildcard identification/src/lcm_log.cpp)
-FUZZ_TARGETS := fuzz_lcm_state fuzz_can_rx fuzz_param_file fuzz_robot_file $(if $(FUZZ_LOG_SRC),fuzz_lcm_log)
+FUZZ_TARGETS := fuzz_lcm_state fuzz_can_rx fuzz_param_file fuzz_fw_setup fuzz_robot_file $(if $(FUZZ_LOG_SRC),fuzz_lcm_log)
 FUZZ_BINS    := $(addprefix $(FUZZ_DIR)/,$(FUZZ_TARGETS))
 
 FUZZ_FW_CORE := $(patsubst %.c,$(FUZZ_OBJ)/%.c.o,$(FW_CORE_SRCS))
@@ -46,6 +46,7 @@ $(FUZZ_DIR)/fuzz_lcm_state: $(FUZZ_OBJ)/tests/fuzz/fuzz_lcm_state.c.o $(FUZZ_OBJ
                             $(FUZZ_OBJ)/gen/rcs_arm_state_t.c.o $(FUZZ_FW_INIT) $(FUZZ_FW_CORE)
 $(FUZZ_DIR)/fuzz_can_rx: $(FUZZ_OBJ)/tests/fuzz/fuzz_can_rx.cpp.o $(FUZZ_OBJ)/host/src/dbc.cpp.o $(FUZZ_FW_CORE)
 $(FUZZ_DIR)/fuzz_param_file: $(FUZZ_OBJ)/tests/fuzz/fuzz_param_file.c.o $(FUZZ_FW_INIT) $(FUZZ_FW_CORE)
+$(FUZZ_DIR)/fuzz_fw_setup: $(FUZZ_OBJ)/tests/fuzz/fuzz_fw_setup.c.o $(FUZZ_FW_INIT) $(FUZZ_FW_CORE)
 $(FUZZ_DIR)/fuzz_robot_file: $(FUZZ_OBJ)/tests/fuzz/fuzz_robot_file.cpp.o $(FUZZ_HOST)
 $(FUZZ_DIR)/fuzz_lcm_log: $(FUZZ_OBJ)/tests/fuzz/fuzz_lcm_log.cpp.o $(FUZZ_OBJ)/identification/src/lcm_log.cpp.o
 
