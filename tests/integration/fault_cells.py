@@ -333,8 +333,9 @@ def check_log_complete(cell, ctx=""):
         st = cell["status"]
         late = (1 + int(cell["counts"].get("flushed_at_end", 0))
                 if cell["clock"] == "lockstep" else STALE_TICKS + 5)
-        if cell["clock"] == "lockstep":   # no tick waited out the lockstep timeout
-            assert st["ticks"] == st["states_received"], (st["ticks"], st["states_received"], ctx)
+        if cell["clock"] == "lockstep":   # no tick waited out the lockstep timeout (states
+            # flushed together at the end are received, one tick answers them)
+            assert st["ticks"] <= st["states_received"], (st["ticks"], st["states_received"], ctx)
         assert sent - late <= got <= sent, (sent, got, ctx)
         return
     cmd = next(v for k, v in cell["messages"].items() if k.endswith("COMMAND"))
