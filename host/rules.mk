@@ -3,7 +3,7 @@
 HOST_LIB      := $(LIB)/librcs_host.a
 HOST_LIB_OBJS := $(patsubst host/src/%.cpp,$(OBJ)/host/src/%.o,$(wildcard host/src/*.cpp))
 HOST_SIM      := $(BIN)/rcs-sim
-HOST_SIM_OBJS := $(OBJ)/host/sim/main.o
+HOST_SIM_OBJS := $(patsubst host/sim/%.cpp,$(OBJ)/host/sim/%.o,$(wildcard host/sim/*.cpp))
 HOST_INC      := -Ihost/include
 
 $(OBJ)/host/src/%.o: host/src/%.cpp

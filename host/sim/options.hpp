@@ -1,0 +1,39 @@
+// rcs-sim's options: the values of one run, the --help text and the parser
+// (options.cpp) that fills them from the command line.
+#pragma once
+
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+#include "faults.hpp"
+#include "plant.hpp"
+
+namespace rcs_sim {
+
+enum Exit { kOk = 0, kError = 1, kUsage = 2, kNoController = 3, kStopped = 4 };
+
+struct UsageError : std::runtime_error {
+  using std::runtime_error::runtime_error;
+};
+
+struct Options {
+  std::string robot, lcm_url, start_pose;
+  std::string transport = "lcm", iface = "vcan0", can_variant = "fd", dbc;
+  rcs_sim::PlantOptions plant;
+  rcs_sim::SensorOptions sensor;
+  rcs_sim::FaultOptions faults;   // --inject-*
+  bool have_q0 = false, have_xy = false, have_elbow = false, elbow_pos = true, have_qd0 = false;
+  std::vector<double> q0, qd0, xy{0.0, 0.3};
+  double duration = 4.0, wait_ready = 10.0;
+  bool realtime = false, quiet = false;
+  int substeps = 10;
+  long period_us = 1000;
+};
+
+extern const char kHelp[];
+
+// Fills *o from argv; false after --help (print kHelp), UsageError on bad input.
+bool parse_args(int argc, char** argv, Options* o);
+
+}  // namespace rcs_sim
