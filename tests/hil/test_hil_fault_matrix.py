@@ -30,6 +30,11 @@ import fault_cells as fc  # noqa: E402
 
 FW_CAN = ["--transport", "can", "--iface", "vcan0", "--can", "fd"]
 SIM_CAN = FW_CAN + ["--dbc", "rcs.dbc"]
+# Under TCG on a busy host the plant's 100 silent steps of a bus-off can take
+# the tendon robot's simulator more than the firmware's default 2 s lockstep
+# timeout of wall time (measured: firmware ticks of 58 ms); the run ends on
+# the plant's time, so a longer timeout only waits out a slow plant.
+FW_TIMEOUT = ["--lockstep-timeout", "10"]
 NAMES = ("clean",) + fc.CAN_FAULTS        # the cells of each robot, in VM order
 CELLS = [(robot, fault) for robot in fc.ROBOTS for fault in NAMES]
 
@@ -44,7 +49,7 @@ def cells_script(robot):
     """/hil/cells.sh of one robot: its run's arguments and one line per cell."""
     path, fw, sim = fc.robot_args(robot)
     q = lambda args: shlex.quote(" ".join(args))  # noqa: E731 (busy-box sh splits $FW_ARGS on spaces)
-    lines = [f"FW_ARGS={q(['--robot', path] + FW_CAN + fw)}", f"SIM_ARGS={q(['--robot', path] + SIM_CAN + sim)}"]
+    lines = [f"FW_ARGS={q(['--robot', path] + FW_CAN + FW_TIMEOUT + fw)}", f"SIM_ARGS={q(['--robot', path] + SIM_CAN + sim)}"]
     for fault in NAMES:
         s = fc.spec(robot, fault, "can")
         sim_extra = list(s["sim"])
