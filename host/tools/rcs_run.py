@@ -152,9 +152,12 @@ def vm_script(scn, can="fd"):
     """/hil/scenario.sh of a scenario: the shell functions fw and sim that a
     payload in the VM calls, rcs-fw and rcs-sim over vcan0 with everything the
     scenario says (tests/hil/scenario_payload.sh, can_faults_payload.sh)."""
-    fw_x = ["--transport", "can", "--iface", VM_IFACE, "--can", can]
+    link = ["--transport", "can", "--iface", VM_IFACE, "--can", can]
+    # Under TCG on a busy host the plant can stall for seconds of wall time; a
+    # lockstep run ends on the plant's time, so a long timeout only waits it out.
+    fw_x = link + (["--lockstep-timeout", "30"] if scn.clock != "realtime" else [])
     return "\n".join(scn.shell_lines(root="/hil", bindir="bin", fw_extra=fw_x,
-                                     sim_extra=fw_x + ["--dbc", "/hil/rcs.dbc"])) + "\n"
+                                     sim_extra=link + ["--dbc", "/hil/rcs.dbc"])) + "\n"
 
 
 def vm_files(scn, opts, out):

@@ -46,13 +46,13 @@ plant_phase() {
 FWX="--link-quality-min 0" plant_phase a 300 --good 1000 --silence-ms 400 --bad 1
 plant_phase s 20 --good 500 --silence-ms 100 --resume 200 --tail-ms 700 --bad 0
 
-# B's firmware waits up to 30 s for a state (--lockstep-timeout, default 2 s):
+# B's firmware waits up to 30 s for a state (rcs-run's VM lockstep timeout):
 # the junk burst lands in its queue ahead of the next state, and under TCG on
 # a loaded host working through it has taken longer than 2 s of wall time.
 bin/rcs-logger --quiet /tmp/b.lcmlog &
 LG=$!
 sleep 0.5
-(export LD_PRELOAD=/hil/heap_probe.so RCS_HEAP_PROBE_OUT=/tmp/heap.txt; fw --lockstep-timeout 30) 2> /tmp/fw_b.txt &
+(export LD_PRELOAD=/hil/heap_probe.so RCS_HEAP_PROBE_OUT=/tmp/heap.txt; fw) 2> /tmp/fw_b.txt &
 FW=$!
 bin/can_inject --mode junk --after-states 5000 --timeout 200 > /tmp/inj_b.json &
 INJ=$!

@@ -32,9 +32,10 @@ FW_CAN = ["--transport", "can", "--iface", "vcan0", "--can", "fd"]
 SIM_CAN = FW_CAN + ["--dbc", "rcs.dbc"]
 # Under TCG on a busy host the plant's 100 silent steps of a bus-off can take
 # the tendon robot's simulator more than the firmware's default 2 s lockstep
-# timeout of wall time (measured: firmware ticks of 58 ms); the run ends on
+# timeout of wall time (measured: firmware ticks of 58 ms, and stalls of seconds
+# with other VMs running); the run ends on
 # the plant's time, so a longer timeout only waits out a slow plant.
-FW_TIMEOUT = ["--lockstep-timeout", "10"]
+FW_TIMEOUT = ["--lockstep-timeout", "30"]
 NAMES = ("clean",) + fc.CAN_FAULTS        # the cells of each robot, in VM order
 CELLS = [(robot, fault) for robot in fc.ROBOTS for fault in NAMES]
 
