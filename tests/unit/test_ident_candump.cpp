@@ -1,6 +1,6 @@
 // The CAN-bus reader of rcs-ident (rcs_ident/candump.hpp) on frames packed by
 // hand here (little-endian bit fields written bit by bit from rcs.dbc's
-// layout: ARM2_STATE_FD_2J Q_1 4|24, Q_2 48|24 signed x 1e-5 rad;
+// layout: ARM2_STATE_FD_2J COUNTER 0|16, Q_1 16|24, Q_2 60|24 signed x 1e-5 rad;
 // ARM2_CMD_FD TAU_1 16|16, TAU_2 32|16 signed x 0.01 N m): the values come
 // back at the DBC's resolution, state k is paired with the command answering
 // state k-1, a state without an answer splits the run; bad lines are errors.
@@ -34,10 +34,11 @@ std::string hex(const std::vector<uint8_t>& d) {
   return s;
 }
 
-std::string state_line(double t, double q1, double q2) {
-  std::vector<uint8_t> d(12, 0);
-  put(d, 4, 24, std::lround(q1 / 1e-5));
-  put(d, 48, 24, std::lround(q2 / 1e-5));
+std::string state_line(double t, double q1, double q2, long counter = 0) {
+  std::vector<uint8_t> d(16, 0);
+  put(d, 0, 16, counter);
+  put(d, 16, 24, std::lround(q1 / 1e-5));
+  put(d, 60, 24, std::lround(q2 / 1e-5));
   char b[200];
   std::snprintf(b, sizeof b, "(%.6f) vcan0 152##1%s\n", t, hex(d).c_str());  // 338 = 0x152, FD
   return b;
@@ -59,7 +60,7 @@ TEST(Candump, StateAndCommandFramesDecodeAndAlign) {
   {
     std::ofstream f(path);
     for (int k = 0; k < 8; ++k) {
-      f << state_line(k * 1e-3, -1.234564 + k * 0.01, 0.5 + k * 0.02);
+      f << state_line(k * 1e-3, -1.234564 + k * 0.01, 0.5 + k * 0.02, k);
       if (k != 3) f << cmd_line(k * 1e-3 + 2e-4, -12.3456 + k, 0.04 * k);
       f << "(0.0) vcan0 7FF#00\n";  // another node's frame: ignored
     }
