@@ -2,12 +2,13 @@
 (arm2 smc_pi_sat in the paper's scenario, the Puma 560 smc_pi_sat tracking
 run, the tendon robot's tendon_ctc of alpha_2) over a real vcan0 inside the
 HIL VM: one VM boot per robot (tests/hil/fault_matrix_payload.sh), the cells
-written from tests/integration/fault_cells.py (CAN_FAULTS, spec(.., "can"):
+written from host/scenarios/campaigns/fault_matrix.toml ([can], read by
+tests/integration/fault_cells.py):
 the same runs, injections and checks as over LCM: no crash, nothing lost from
 the LCM log, the stated outcome). The rows join the LCM ones in
 $RCS_BUILD/fault_matrix.json with transport "can".
 
-Where CAN differs (fault_cells.CAN_OVERRIDES): a NaN cannot be sent in an
+Where CAN differs ([can.cell.*] of the matrix file): a NaN cannot be sent in an
 integer signal, the drive sends the signal's invalid raw value, which the
 firmware refuses (frames_bad_range: a missing state, bridged), so a 5-tick
 burst is ridden through; the link's loss is a bus-off (an error frame with
@@ -52,10 +53,7 @@ def cells_script(robot):
     q = lambda args: shlex.quote(" ".join(args))  # noqa: E731 (busy-box sh splits $FW_ARGS on spaces)
     lines = [f"FW_ARGS={q(['--robot', path] + FW_CAN + FW_TIMEOUT + fw)}", f"SIM_ARGS={q(['--robot', path] + SIM_CAN + sim)}"]
     for fault in NAMES:
-        s = fc.spec(robot, fault, "can")
-        sim_extra = list(s["sim"])
-        if fault == "payload_step":
-            sim_extra += ["--inject-payload-step-kg", repr(fc.PAYLOAD_KG[robot])]
+        sim_extra = fc.spec(robot, fault, "can")["sim"]
         lines.append(" ".join(["cell", fault, "lockstep", str(fc.CAN_RUN_S[robot])] + [shlex.quote(a) for a in sim_extra]))
     return "\n".join(lines) + "\n"
 

@@ -8,11 +8,13 @@ within `factor` of the clean run's) or "fault:REASON" (the firmware's
 fault_reason, within `ticks` of the injection). rcs-fw exits 0 without a
 fault and 3 with one; rcs-sim exits 0 in both (it plays on with the safe
 commands); anything else, or a signal, is a crash."""
+import fcntl
 import json
 import math
 import os
 import re
 import sys
+import tomllib
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[2]
@@ -24,76 +26,43 @@ import lcmlog  # noqa: E402
 import scenario  # noqa: E402
 import scenarios  # noqa: E402
 
-# Fault time (plant s) of the timed faults, while the setpoint moves (arm2's
-# move takes 3 s, the Puma's 2 s, the tendon robot's 1 s); the lockstep runs last RUN_S.
-T_FAULT_S = {"arm2": 1.0, "puma560": 1.0, "xjoint2": 0.5}
-RUN_S = {"arm2": 2.0, "puma560": 2.0, "xjoint2": 1.5}
-SETTLE_S = {"arm2": 0.5, "puma560": 0.2, "xjoint2": 0.0}
-# The payload step of each robot: arm2 to the top of its payload box (m_t
-# 0.147 -> 0.294 kg, the box the SMC's gain is designed for); the Puma drops
-# its 2 kg flange payload (the box is [0, 2.5] kg); the tendon robot (no
-# payload box, a computed-torque law) gets 20 g on its top bar (0.162 kg).
-PAYLOAD_KG = {"arm2": 0.294, "puma560": 0.0, "xjoint2": 0.02}
-STALE_TICKS = 20          # rcs-fw --stale-ticks default
-SILENCE = {"at": 0.8, "ms": 100, "run_s": 1.5}
-NAN_TICKS = 5
-# A frozen encoder (q and qd stop changing, the seq goes on) faults
-# frozen_state: q bit-identical over --frozen-ticks (20) states while the
-# measured qd integrates to more than 1e-3 rad; the fault is the 20th frozen
-# state (a tick bound with a margin of 5 for a state that happens to repeat).
-FREEZE_REASONS = ("frozen_state",)
+# The matrix: host/scenarios/campaigns/fault_matrix.toml (robots, cells, the CAN variant).
+MATRIX_FILE = ROOT / "host/scenarios/campaigns/fault_matrix.toml"
+MATRIX = tomllib.loads(MATRIX_FILE.read_text())
+ROBOTS = tuple(MATRIX["robot"])
+SCENARIO = {r: v["scenario"] for r, v in MATRIX["robot"].items()}
+T_FAULT_S = {r: v["fault_time_s"] for r, v in MATRIX["robot"].items()}
+RUN_S = {r: v["duration_s"] for r, v in MATRIX["robot"].items()}
+SETTLE_S = {r: v["settle_s"] for r, v in MATRIX["robot"].items()}
+PAYLOAD_KG = {r: v["payload_step_kg"] for r, v in MATRIX["robot"].items()}
+CAN_T_FAULT_S = {r: v["fault_time_s"] for r, v in MATRIX["can"]["robot"].items()}
+CAN_RUN_S = {r: v["duration_s"] for r, v in MATRIX["can"]["robot"].items()}
+CAN_SUBSTEPS = {r: v["substeps"] for r, v in MATRIX["can"]["robot"].items()}
+CAN_FAULTS = tuple(MATRIX["can"]["cells"])
+FAULTS = MATRIX["cell"]              # the LCM cells, in matrix order
+NAN_TICKS = FAULTS["nan"]["faults"]["inject_nan_ticks"]
+SILENCE = {"at": FAULTS["silence"]["faults"]["inject_silence_at"],
+           "ms": FAULTS["silence"]["faults"]["inject_silence_ms"], "run_s": FAULTS["silence"]["duration_s"]}
+# rcs-fw's defaults the outcomes are stated in: --stale-ticks, --frozen-ticks
+# (a frozen state faults on the 20th; a tick bound with a margin of 5 for a
+# state that happens to repeat).
+STALE_TICKS = 20
 FROZEN_TICKS = 20
-
-# fault -> simulator options, clock, and the expected outcome. Per-robot
-# overrides in EXPECT below.
-FAULTS = {
-    "drop5": {"sim": ["--inject-drop", "0.05"], "expect": "tracking", "factor": 2.0},
-    "duplicate5": {"sim": ["--inject-duplicate", "0.05"], "expect": "tracking", "factor": 2.0},
-    "reorder5": {"sim": ["--inject-reorder", "0.05"], "expect": "tracking", "factor": 2.0},
-    "delay1": {"sim": ["--inject-delay-ticks", "1"], "expect": "tracking", "factor": 2.0},
-    "delay3": {"sim": ["--inject-delay-ticks", "3"], "expect": "degrades"},
-    "freeze": {"sim": ["--inject-freeze-at", "T"], "expect": "fault:frozen"},
-    "nan": {"sim": ["--inject-nan-at", "T", "--inject-nan-ticks", str(NAN_TICKS)],
-            "expect": "fault:nonfinite_state", "ticks": 1},
-    "payload_step": {"sim": ["--inject-payload-step-at", "T"], "expect": "tracking", "factor": 3.0},
-    "silence": {"sim": ["--inject-silence-at", str(SILENCE["at"]), "--inject-silence-ms", str(SILENCE["ms"])],
-                "clock": "realtime", "expect": "fault:stale_state", "ticks": STALE_TICKS + 1},
-}
-ROBOTS = ("arm2", "puma560", "xjoint2")
-# (robot, fault) -> overrides of FAULTS[fault]. The tendon robot's computed
-# torque law (kp 100, kd 20 on a stiff spring-loaded joint) loses 2.6x to one
-# tick of delay (measured 3.44 deg against 1.32 deg).
-EXPECT = {("xjoint2", "delay1"): {"factor": 3.0}}
-
-
-# Over CAN (tests/hil/test_hil_fault_matrix.py, in the VM) the outcomes differ
-# where the protocol does: a NaN cannot be sent in an integer signal, the drive
-# reports a failed sensor with the signal's invalid raw value, which the
-# firmware refuses (frames_bad_range: a missing state, bridged), so a 5-tick
-# burst is ridden through; the link's loss is a bus-off (an error frame with
-# CAN_ERR_BUSOFF, then 100 ms without state frames), which faults bus_off at
-# the next tick, so it needs no clock and runs in lockstep like the rest.
-# The silence cell stays on LCM (stale_state over CAN: test_hil_can_faults.py).
-# Under TCG a lockstep tick over vcan takes ~6 ms (30 cells of 2 s: 7 min),
-# so the CAN runs are shorter: the fault at 0.6 s (tendon 0.5 s), 1.2 s runs
-# (tendon 1.0 s); their clean run is the reference of their figures.
-CAN_T_FAULT_S = {"arm2": 0.6, "puma560": 0.6, "xjoint2": 0.5}
-CAN_RUN_S = {"arm2": 1.2, "puma560": 1.2, "xjoint2": 1.0}
-CAN_FAULTS = ("drop5", "duplicate5", "reorder5", "delay1", "delay3", "freeze", "nan", "payload_step", "bus_off")
-CAN_OVERRIDES = {
-    "nan": {"expect": "tracking", "factor": 2.0},
-    "bus_off": {"sim": ["--inject-bus-off-at", "T", "--inject-bus-off-ms", str(SILENCE["ms"])],
-                "expect": "fault:bus_off", "ticks": 1},
-}
+FREEZE_REASONS = ("frozen_state",)
 
 
 def spec(robot, fault, transport="lcm"):
-    s = dict(FAULTS.get(fault, {"sim": [], "expect": "tracking"}))
-    if transport == "can":
-        s.update(CAN_OVERRIDES.get(fault, {}))
-    s.update(EXPECT.get((robot, fault), {}))
+    """A cell's injection (rcs-sim options in "sim"), clock and expected outcome."""
+    s = {"faults": {}, "expect": "tracking"}
+    for layer in (FAULTS.get(fault, {}), MATRIX["robot"][robot].get("cell", {}).get(fault, {}),
+                  MATRIX["can"].get("cell", {}).get(fault, {}) if transport == "can" else {}):
+        s.update(layer)
     t = (CAN_T_FAULT_S if transport == "can" else T_FAULT_S)[robot]
-    s["sim"] = [str(t) if a == "T" else a for a in s["sim"]]
+    named = {"fault_time": t, "payload_step_kg": PAYLOAD_KG[robot]}
+    faults = {k: named.get(v, v) if isinstance(v, str) else v for k, v in s.pop("faults").items()}
+    if transport == "can":
+        faults["substeps"] = CAN_SUBSTEPS[robot]
+    s["sim"] = scenarios.options(faults)
     return s
 
 
@@ -106,10 +75,8 @@ def run_cell(build, tmp, robot, fault, transport="lcm"):
     """One run of robot's controller under the fault; returns the cell dict."""
     s = spec(robot, fault)
     sim = list(s["sim"])
-    if fault == "payload_step":
-        sim += ["--inject-payload-step-kg", repr(PAYLOAD_KG[robot])]
     clock = s.get("clock", "lockstep")
-    dur = SILENCE["run_s"] if clock == "realtime" else RUN_S[robot]
+    dur = s.get("duration_s", RUN_S[robot])
     log = Path(tmp) / f"{robot}_{fault}.lcmlog"
     kw = dict(build=build, clock=clock, duration_s=dur, sim_extra=sim, fw_extra=s.get("fw", []))
     if clock == "realtime":
@@ -128,10 +95,6 @@ def run_cell(build, tmp, robot, fault, transport="lcm"):
     m = re.search(r"overruns=(\d+)", res["sim_stderr"] or "")
     cell["sim_overruns"] = int(m.group(1)) if m else None
     return cell
-
-
-# Each robot's controller run under the faults (host/scenarios/NAME.toml).
-SCENARIO = {"arm2": "arm2_pi_sat", "puma560": "puma560_pi_sat", "xjoint2": "tendon_ctc_alpha2"}
 
 
 def robot_args(robot, root=scenarios.ROOT):
@@ -385,6 +348,13 @@ def judge(cell, ref):
 def record(build, cell, ref, path=None):
     """Adds the cell to $RCS_BUILD/fault_matrix.json (one row per robot, fault, transport)."""
     path = Path(path or Path(build) / "fault_matrix.json")
+    # the LCM and the CAN rows come from two pytest processes running side by side
+    with open(path.with_suffix(".lock"), "w") as lock:
+        fcntl.flock(lock, fcntl.LOCK_EX)
+        return _record(cell, ref, path)
+
+
+def _record(cell, ref, path):
     rows = json.loads(path.read_text()) if path.exists() else []
     key = (cell["robot"], cell["fault"], cell["transport"])
     rows = [r for r in rows if (r["robot"], r["fault"], r["transport"]) != key]
@@ -402,5 +372,7 @@ def record(build, cell, ref, path=None):
     order = {r: i for i, r in enumerate(ROBOTS)}
     forder = {f: i for i, f in enumerate(["clean", *FAULTS, "bus_off"])}
     rows.sort(key=lambda r: (r["transport"], order.get(r["robot"], 9), forder.get(r["fault"], 99)))
-    path.write_text(json.dumps(analyze_run.json_safe(rows), indent=1) + "\n")
+    tmp = path.with_suffix(".tmp")
+    tmp.write_text(json.dumps(analyze_run.json_safe(rows), indent=1) + "\n")
+    tmp.replace(path)
     return rows

@@ -87,3 +87,24 @@ def test_no_gains_in_the_runners():
     assert not bad, bad
 
 
+
+
+def matrix_cells():
+    sys.path.insert(0, str(scenarios.ROOT / "tests/integration"))
+    import fault_cells as fc
+    return fc, [(r, f, t) for r in fc.ROBOTS for f in ("clean", *fc.FAULTS) for t in ("lcm",)] + \
+        [(r, f, "can") for r in fc.ROBOTS for f in fc.CAN_FAULTS]
+
+
+@pytest.mark.parametrize("robot,fault,transport", matrix_cells()[1], ids=lambda x: str(x))
+def test_the_programs_accept_every_fault_matrix_cell(build, robot, fault, transport):
+    """host/scenarios/campaigns/fault_matrix.toml: each cell's injection, set on
+    its robot's scenario as [faults] keys, is accepted by rcs-sim (the check
+    starts it over LCM, where it refuses only a CAN-only injection, as such)."""
+    fc = matrix_cells()[0]
+    sim = fc.spec(robot, fault, transport)["sim"]
+    sets = [f"faults.{sim[i][2:].replace('-', '_')}={sim[i + 1]}" for i in range(0, len(sim), 2)]
+    try:
+        scenarios.check(scenarios.load(fc.SCENARIO[robot], sets), build)
+    except scenarios.ScenarioError as e:
+        assert transport == "can" and "is CAN only (--transport can)" in str(e), e
