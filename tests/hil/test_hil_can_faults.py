@@ -45,8 +45,11 @@ def statuses(path):
             if ev.channel == "CTRL_STATUS"]
 
 
-# The closed loop of phase B (and the firmware of A and S): 11 s of arm2_pi_sat.
-SCENARIO = ("arm2_pi_sat", ["duration_s=11"])
+# The closed loop of phase B (and the firmware of A and S): 11 s of arm2_pi_sat,
+# the plant at the VM's sub-steps (tests/integration/fault_cells.py).
+sys.path.insert(0, str(ROOT / "tests" / "integration"))
+from fault_cells import CAN_SUBSTEPS  # noqa: E402
+SCENARIO = ("arm2_pi_sat", ["duration_s=11", f"plant.substeps={CAN_SUBSTEPS['arm2']}"])
 
 
 @pytest.fixture(scope="module")

@@ -15,11 +15,16 @@ import scenario  # noqa: E402
 
 from test_vm_smoke import BUILD, ENV  # noqa: E402
 
+sys.path.insert(0, str(ROOT / "tests" / "integration"))
+from fault_cells import CAN_SUBSTEPS  # noqa: E402  (the plant's sub-steps under TCG)
 
-def run_in_vm(tmp_path, name):
-    """`rcs-run --vm NAME`: the scenario over CAN FD on the VM's vcan0; its output folder."""
+
+def run_in_vm(tmp_path, name, robot):
+    """`rcs-run --vm NAME`: the scenario over CAN FD on the VM's vcan0, the
+    plant at the VM's sub-steps; its output folder."""
     out = tmp_path / name
-    p = subprocess.run([str(BUILD / "bin/rcs-run"), name, "--vm", "--no-plots", "--out", str(out)],
+    p = subprocess.run([str(BUILD / "bin/rcs-run"), name, "--vm", "--no-plots", "--out", str(out),
+                        "--set", f"plant.substeps={CAN_SUBSTEPS[robot]}"],
                        capture_output=True, text=True, env=ENV, timeout=400)
     assert p.returncode == 0, p.stdout[-3000:] + p.stderr[-3000:]
     assert (out / "run.lcmlog").exists(), "no log came back from the VM:\n" + p.stdout[-2000:]
@@ -49,7 +54,7 @@ def candump_frames(dump, out):
 
 def test_pi_sat_over_vcan_matches_its_lcm_run(tmp_path):
     import json
-    out = run_in_vm(tmp_path, "arm2_pi_sat")
+    out = run_in_vm(tmp_path, "arm2_pi_sat", "arm2")
     log = out / "run.lcmlog"
     can = analyze_run.analyze_log(str(log))
     res = scenario.run_arm2_paper(tmp_path / "lcm.lcmlog", "smc_pi_sat", "feasible", build=BUILD)
@@ -96,7 +101,7 @@ def test_puma_over_vcan_fits_its_bus_budget_and_tracks(tmp_path):
     assert budget.returncode == 0, budget.stdout + budget.stderr     # not refused
     load = float(re.search(r"([0-9.]+) %", budget.stdout).group(1))
     assert load <= 70.0, budget.stdout                                  # not even warned
-    r = analyze_run.analyze_log(str(run_in_vm(tmp_path, "puma560_pi_sat") / "run.lcmlog"), settle_s=0.2)
+    r = analyze_run.analyze_log(str(run_in_vm(tmp_path, "puma560_pi_sat", "puma560") / "run.lcmlog"), settle_s=0.2)
     assert r["final_state"] == "running", r["fault_reason"]
     assert r["controller_status"]["states_received"] >= 2970
     assert max(r["max_abs_e_after_0_2s"]) < 1e-3, r["max_abs_e_after_0_2s"]
