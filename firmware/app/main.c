@@ -39,34 +39,39 @@ static int load_config(fw_setup *s, const char *path, char *err, size_t errlen)
                 size_t len = strlen(val);
                 snprintf(val + len, sizeof val - len, "%s%.17g", k ? "," : "", e->v[k]);
             }
-        if (!strcmp(e->key, "config") || fw_setup_option(s, e->key, val, what, sizeof what)) {
-            snprintf(err, errlen, "%s:%d: %s", path, e->line, !strcmp(e->key, "config") ? "config files do not nest" : what);
+        if (fw_setup_option(s, e->key, val, what, sizeof what)) {   /* a `config` key: they do not nest */
+            snprintf(err, errlen, "%s:%d: %s", path, e->line, what);
             return -1;
         }
     }
     return 0;
 }
 
-/* The command line (a --config file first, the rest overrides it); 1 after
- * --help, -1 with a message in err. */
+/* The option table's row for argv[i] when it is --NAME of the given kind. */
+static int is_kind(const char *arg, fw_option_kind kind)
+{
+    const fw_option *row = !strncmp(arg, "--", 2) ? fw_option_find(arg + 2) : NULL;
+    return row && row->kind == kind;
+}
+
+/* The command line (a --config file first, the rest overrides it; flags take
+ * no value); 1 after --help, -1 with a message in err. */
 static int parse_args(fw_setup *s, int argc, char **argv, char *err, size_t errlen)
 {
     for (int i = 1; i < argc; ++i) {
         if (!strcmp(argv[i], "--help") || !strcmp(argv[i], "-h")) return 1;
-        if (!strcmp(argv[i], "--config")) {
-            if (i + 1 >= argc) { snprintf(err, errlen, "--config needs a FILE"); return -1; }
+        if (is_kind(argv[i], FW_OPT_FILE)) {
+            if (i + 1 >= argc) { snprintf(err, errlen, "%s needs a FILE", argv[i]); return -1; }
             if (load_config(s, argv[++i], err, errlen)) return -1;
         }
     }
     for (int i = 1; i < argc; ++i) {
         if (strncmp(argv[i], "--", 2) != 0) { snprintf(err, errlen, "unexpected argument '%s' (see --help)", argv[i]); return -1; }
         const char *key = argv[i] + 2;
-        if (!strcmp(key, "config")) { ++i; continue; }
-        if (!strcmp(key, "quiet")) { s->opt.quiet = 1; continue; }
-        if (!strcmp(key, "rt")) { s->opt.rt = 1; continue; }
-        if (!strcmp(key, "require-rt")) { s->opt.require_rt = 1; continue; }
-        if (i + 1 >= argc) { snprintf(err, errlen, "--%s needs a value", key); return -1; }
-        if (fw_setup_option(s, key, argv[++i], err, errlen)) return -1;
+        if (is_kind(argv[i], FW_OPT_FILE)) { ++i; continue; }
+        const char *val = is_kind(argv[i], FW_OPT_FLAG) ? "1" : i + 1 < argc ? argv[++i] : NULL;
+        if (!val) { snprintf(err, errlen, "--%s needs a value", key); return -1; }
+        if (fw_setup_option(s, key, val, err, errlen)) return -1;
     }
     return 0;
 }

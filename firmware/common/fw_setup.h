@@ -1,6 +1,6 @@
 /* The controller configuration from the firmware's options (see rcs-fw
- * --help): one table of options for every platform, the configuration and the
- * gain design built from them, and the figures published on CTRL_CONFIG.
+ * --help; the table is fw_options.h), the configuration and the gain design
+ * built from them, and the figures published on CTRL_CONFIG.
  * Platform-neutral: no file, clock or transport. */
 #ifndef FW_SETUP_H
 #define FW_SETUP_H
@@ -9,63 +9,9 @@
 
 #include "fw_controller.h"
 #include "fw_model.h"
+#include "fw_options.h"
 #include "fw_smc.h"
 #include "fw_traj.h"
-
-enum { GAIN_PAPER = 0, GAIN_FEASIBLE = 1, GAIN_VALUE = 2 };
-
-typedef struct {
-    char robot[256];
-    char controller[32];
-    double alpha, C[FW_MAX_JOINTS], Phi[FW_MAX_JOINTS], KI[FW_MAX_JOINTS];
-    int nC, nPhi, nKI;
-    double kp[FW_MAX_JOINTS], kd[FW_MAX_JOINTS];
-    int nkp, nkd;
-    double ki_out;                   /* tendon_ctc: integral gain of eq. (7) */
-    int output;                      /* tendon_ctc: FW_TENDON_GAMMA or joint index */
-    double f_min_n, f_max_n, pin_ms, e_max_deg;
-    double tensions[FW_MAX_JOINTS];  /* tendon_open_loop */
-    int ntensions;
-    char traj[16];
-    char excitation[256];            /* --trajectory fourier: the .exc file */
-    int cycles;                      /* periods of the excitation played */
-    int duration_set;
-    char from_pose[32], to_pose[32];
-    int gain_mode;
-    double K_value;
-    double D_bound;
-    int D_set;
-    double from[FW_MAX_JOINTS], to[FW_MAX_JOINTS];
-    int nfrom, nto, from_xy, to_xy, elbow_positive;
-    double tf_s;
-    char clock[16];
-    double duration_s;
-    int stale_ticks;
-    int delay_ticks;                 /* -1: by clock (0 lockstep, 1 realtime) */
-    double wait_state_s;
-    double lockstep_timeout_s;
-    int period_us;
-    char lcm_url[256];
-    char transport[8], iface[32], can_variant[8];
-    int quiet;
-    /* faults and limits (fw_limits.h) */
-    int arm_ticks;
-    double joint_margin_rad, velocity_margin, torque_limit_ms;
-    double tau_rate[FW_MAX_JOINTS];
-    int ntau_rate;                   /* 0: the default */
-    int link_window_ticks;
-    double link_quality_min;
-    int overrun_budget;
-    int frozen_ticks;
-    double frozen_motion_rad;
-    int safe_ramp_ticks;
-    double safe_damping[FW_MAX_JOINTS];
-    int nsafe_damping;               /* 0: the robot's default */
-    /* real time */
-    int rt, require_rt, rt_priority, cpu;
-    double inject_compute_us;        /* test hook: busy time added to every tick */
-    char timing_out[256];            /* --timing-out FILE: the histograms as JSON at exit */
-} fw_options;
 
 #define FW_SETUP_MAX_PARAMS 192
 
@@ -94,8 +40,10 @@ typedef struct {
     char pname_store[FW_SETUP_MAX_PARAMS][32];
 } fw_setup;
 
+/* The options' defaults (fw_options_defaults). */
 void fw_setup_defaults(fw_setup *s);
-/* One option (key without "--", '-' or '_'); -1 with a one-line message. */
+/* One option (key without "--", '-' or '_'; fw_options_set): a refused value
+ * changes nothing; -1 with a one-line message. */
 int fw_setup_option(fw_setup *s, const char *key, const char *val, char *err, size_t errlen);
 /* The configuration from the options and s->model: s->cfg, s->data
  * initialised, the CTRL_CONFIG figures. -1 with a message. */

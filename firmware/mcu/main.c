@@ -96,6 +96,8 @@ static int apply_options(const char *text, char *err, size_t errlen)
         char *eq = strstr(g_line, " = ");
         if (!eq) continue;
         *eq = 0;
+        const fw_option *row = fw_option_find(g_line);
+        if (row && !(row->on & FW_ON_IMAGE)) { snprintf(err, errlen, "--%s is not an option of the image", g_line); return -1; }
         if (fw_setup_option(&g_s, g_line, eq + 3, err, errlen)) return -1;
     }
     return 0;

@@ -3,13 +3,14 @@
 #   m4: -M mps2-an386, Cortex-M4F, single-precision FPU (doubles in software)
 # The same core and platform-neutral sources as rcs-fw, no heap (the trap
 # archive stands in for malloc and must stay unlinked), -fstack-usage and
-# -fcallgraph-info=su for the static stack bound. FMA contraction is off so
+# -fcallgraph-info=su for the static stack bound, no --help text in flash
+# (FW_OPTIONS_NO_HELP). FMA contraction is off so
 # the arithmetic is the x86 build's, operation for operation.
 MCU_DIR        := $(BUILD)/mcu
 MCU_SRCS       := $(FW_CORE_SRCS) $(FW_COMMON_SRCS) firmware/mcu/main.c firmware/mcu/startup.c \
                   firmware/mcu/semihost.c firmware/mcu/fmt.c
 MCU_COMMON     := -std=c11 -O2 -MMD -MP -mthumb -ffunction-sections -fdata-sections -ffp-contract=off -fno-common \
-                  -Wall -Wextra -Werror -Wno-format-truncation -DFW_NO_STRTOD -fstack-usage -fcallgraph-info=su \
+                  -Wall -Wextra -Werror -Wno-format-truncation -DFW_NO_STRTOD -DFW_OPTIONS_NO_HELP -fstack-usage -fcallgraph-info=su \
                   -Ifirmware/core -Ifirmware/common -Ifirmware/mcu
 MCU_CPU_m7     := -mcpu=cortex-m7 -mfpu=fpv5-d16 -mfloat-abi=hard
 MCU_CPU_m4     := -mcpu=cortex-m4 -mfpu=fpv4-sp-d16 -mfloat-abi=hard

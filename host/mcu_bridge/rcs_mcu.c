@@ -159,10 +159,15 @@ static int parse_args(int argc, char **argv, char *err, size_t errlen)
     for (int i = 1; i < argc; ++i) {
         if (strncmp(argv[i], "--", 2) != 0) { snprintf(err, errlen, "unexpected argument '%s' (see --help)", argv[i]); return -1; }
         const char *key = argv[i] + 2;
-        if (!strcmp(key, "quiet")) { g_s.opt.quiet = 1; continue; }
-        if (!strcmp(key, "rt") || !strcmp(key, "require-rt") || !strcmp(key, "config")) {
+        const fw_option *row = fw_option_find(key);      /* an rcs-fw option, or one of ours, or unknown */
+        const int elsewhere = row && !(row->on & (FW_ON_IMAGE | FW_ON_BRIDGE));
+        if (elsewhere && (row->kind == FW_OPT_FLAG || row->kind == FW_OPT_FILE)) {
             snprintf(err, errlen, "--%s is not an option of the image (see --help)", key);
             return -1;
+        }
+        if (row && row->kind == FW_OPT_FLAG) {            /* --quiet: the bridge's */
+            if (fw_setup_option(&g_s, key, "1", err, errlen)) return -1;
+            continue;
         }
         if (i + 1 >= argc) { snprintf(err, errlen, "--%s needs a value", key); return -1; }
         const char *val = argv[++i];
@@ -183,12 +188,9 @@ static int parse_args(int argc, char **argv, char *err, size_t errlen)
             continue;
         }
         if (fw_setup_option(&g_s, key, val, err, errlen)) return -1;
-        if (!strcmp(key, "clock") && strcmp(val, "lockstep")) { snprintf(err, errlen, "--clock: the image runs lockstep only"); return -1; }
-        if (!strcmp(key, "transport") || !strcmp(key, "iface") || !strcmp(key, "can") || !strcmp(key, "timing-out") ||
-            !strcmp(key, "inject-compute-us") || !strcmp(key, "lcm-url") || !strcmp(key, "lcm_url") ||
-            !strcmp(key, "wait-state") || !strcmp(key, "lockstep-timeout") || !strcmp(key, "cpu") || !strcmp(key, "rt-priority"))
-            continue;                    /* the bridge's own business, not the image's */
-        if (!strcmp(key, "excitation")) { snprintf(err, errlen, "--excitation: the image reads no files"); return -1; }
+        if (!strcmp(row->name, "clock") && strcmp(val, "lockstep")) { snprintf(err, errlen, "--clock: the image runs lockstep only"); return -1; }
+        if (row->on & FW_ON_BRIDGE) continue;            /* the bridge's own business, not the image's */
+        if (elsewhere) { snprintf(err, errlen, "--%s: the image reads no files", key); return -1; }
         if (add_option(key, val, err, errlen)) return -1;
     }
     if (!g_b.image[0]) { snprintf(err, errlen, "--image ELF is required (see --help)"); return -1; }
