@@ -1,13 +1,13 @@
 /* fuzz_fw_setup: the firmware's option table and configuration builder
- * (fw_setup_option, fw_setup_build; firmware/common/fw_setup.c) on arbitrary
- * option lists, for the 2-link arm of host/robots/arm2.robot (loaded once).
+ * (fw_setup_option, fw_setup_build; firmware/common/fw_options.c and
+ * fw_setup.c) on arbitrary option lists, for the 2-link arm of host/robots/arm2.robot (loaded once).
  * The input is lines of `key value` (the first space splits them), as rcs-fw
  * and the microcontroller image get them from the command line or a config
  * file; then the configuration is built from what was accepted.
  *
  * Invariants (abort() on violation):
  *  - fw_setup_option and fw_setup_build return 0 or -1; on -1 the message is
- *    one non-empty line;
+ *    one non-empty line, and a refused option left the options unchanged;
  *  - a built configuration is initialised (fw_ctrl_init accepted it: data
  *    configured), its trajectory has the robot's joints and finite end points,
  *    an SMC gain is finite and positive on every joint, the CTRL_CONFIG
@@ -28,6 +28,7 @@
 #define CHECK(c) do { if (!(c)) abort(); } while (0)
 
 static fw_setup g_template, g_s;
+static fw_options g_before;
 static int g_loaded;
 
 static void check_message(int rc, const char *err)
@@ -62,7 +63,10 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
         if (sp) { *sp = '\0'; val = sp + 1; }
         if (!line[0]) continue;
         err[0] = '\0';
-        check_message(fw_setup_option(&g_s, line, val, err, sizeof err), err);
+        g_before = g_s.opt;
+        const int rc = fw_setup_option(&g_s, line, val, err, sizeof err);
+        check_message(rc, err);
+        if (rc) CHECK(memcmp(&g_before, &g_s.opt, sizeof g_before) == 0);
     }
     err[0] = '\0';
     const int rc = fw_setup_build(&g_s, err, sizeof err);
