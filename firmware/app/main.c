@@ -47,7 +47,7 @@ static int load_config(fw_setup *s, const char *path, char *err, size_t errlen)
     return 0;
 }
 
-/* The option table's row for argv[i] when it is --NAME of the given kind. */
+/* Whether arg is --NAME of a row of the option table of the given kind. */
 static int is_kind(const char *arg, fw_option_kind kind)
 {
     const fw_option *row = !strncmp(arg, "--", 2) ? fw_option_find(arg + 2) : NULL;

@@ -81,12 +81,17 @@ static int64_t g_kept;
 
 static void usage(FILE *f)
 {
+    char none[256] = "";             /* rcs-fw's options neither the image nor the bridge takes */
+    size_t k = 0;
+    for (int i = 0; i < fw_option_count && k < sizeof none; ++i)
+        if (!(fw_option_table[i].on & (FW_ON_IMAGE | FW_ON_BRIDGE)))
+            k += (size_t)snprintf(none + k, sizeof none - k, ", --%s", fw_option_table[i].name);
     fprintf(f,
         "usage: rcs-mcu --image ELF --robot FILE [rcs-fw options]\n"
         "The firmware image (make mcu) on QEMU's MPS2 board as the controller of rcs-sim over LCM,\n"
         "lockstep. The image gets the rcs-fw options and the robot file over the semihosting link\n"
         "and talks the DBC's CAN FD frames (firmware/can/rcs.dbc); rcs-fw --help lists the options\n"
-        "(--clock lockstep only; no --config, --transport, --rt).\n"
+        "(--clock lockstep only; not %s).\n"
         "  --image ELF             the image (build/mcu/m7/rcs-fw-mcu.elf)\n"
         "  --machine M             QEMU machine (default mps2-an500, the Cortex-M7; mps2-an386: M4F)\n"
         "  --qemu PATH             qemu-system-arm (default: on PATH)\n"
@@ -101,7 +106,7 @@ static void usage(FILE *f)
         "                          calibration loop; -icount shift=0: 40 on the 25 MHz core clock),\n"
         "                          stack high-water, the image's commands against the native core's\n"
         "Exit status: 0 run completed without fault, 2 bad arguments or files, 3 fault, 4 LCM or\n"
-        "link error.\n");
+        "link error.\n", none + 2);
 }
 
 static int die(const char *msg)
@@ -190,7 +195,7 @@ static int parse_args(int argc, char **argv, char *err, size_t errlen)
         if (fw_setup_option(&g_s, key, val, err, errlen)) return -1;
         if (!strcmp(row->name, "clock") && strcmp(val, "lockstep")) { snprintf(err, errlen, "--clock: the image runs lockstep only"); return -1; }
         if (row->on & FW_ON_BRIDGE) continue;            /* the bridge's own business, not the image's */
-        if (elsewhere) { snprintf(err, errlen, "--%s: the image reads no files", key); return -1; }
+        if (elsewhere) { snprintf(err, errlen, "--%s: the image reads no files", key); return -1; }   /* --excitation (test_fw_setup) */
         if (add_option(key, val, err, errlen)) return -1;
     }
     if (!g_b.image[0]) { snprintf(err, errlen, "--image ELF is required (see --help)"); return -1; }
