@@ -26,6 +26,8 @@ def main():
     ap.add_argument("--fuzz-seconds", type=int, default=30, help="run time of each fuzz target")
     ap.add_argument("--check", action="store_true",
                     help="the edit-compile-test loop (make check): the unit stage and the closed loops over LCM only")
+    ap.add_argument("--lanes", type=int, choices=(1, 2), default=2 if (os.cpu_count() or 1) >= 2 else 1,
+                    help="pytest processes side by side: 2 runs the VM tests beside the rest (default: 2 on 2+ cores)")
     a = ap.parse_args()
     build = (ROOT / a.build) if not Path(a.build).is_absolute() else Path(a.build)
     stages = [x for x in a.stages.split(",") if x]
@@ -40,7 +42,7 @@ def main():
         failed += n_fail
     if "integration" in stages:
         k = a.k or ("not realtime" if a.check else None)
-        n_pass, n_fail = run_integration(build, k, CHECK_PATHS if a.check else None)
+        n_pass, n_fail = run_integration(build, k, CHECK_PATHS if a.check else None, a.lanes)
         passed += n_pass
         failed += n_fail
     # After the normal suite, so they do not slow it down.
@@ -75,25 +77,40 @@ def run_gtests(build):
     return passed, failed
 
 
-def run_integration(build, k, paths=None):
-    passed = failed = 0
-    print("== integration (pytest)", flush=True)
+def run_integration(build, k, paths=None, lanes=1):
+    """pytest over paths; with lanes=2 the VM tests (tests/hil: one TCG guest
+    at a time) run in a second pytest process beside the rest."""
+    paths = list(paths or INTEGRATION_PATHS)
+    groups = [paths]
+    if lanes > 1 and VM_PATHS[0] in paths and len(paths) > 1:
+        groups = [[VM_PATHS[0]], [x for x in paths if x != VM_PATHS[0]]]
+    print(f"== integration (pytest, {len(groups)} lane{'s' if len(groups) > 1 else ''})", flush=True)
     env = dict(os.environ, RCS_BUILD=str(build), PYTHONDONTWRITEBYTECODE="1")
-    paths = paths or INTEGRATION_PATHS
-    cmd = [sys.executable, "-m", "pytest", "-q", "-p", "no:cacheprovider", "--durations=15",
-           *[str(ROOT / x) for x in paths]]
-    if k:
-        cmd += ["-k", k]
-    p = subprocess.run(cmd, env=env, capture_output=True, text=True)
-    print(p.stdout[-20000:], p.stderr[-4000:])
-    m = re.search(r"(\d+) passed", p.stdout)
-    f = re.search(r"(\d+) failed", p.stdout)
-    e = re.search(r"(\d+) error", p.stdout)
-    passed += int(m.group(1)) if m else 0
-    n_fail = (int(f.group(1)) if f else 0) + (int(e.group(1)) if e else 0)
-    if p.returncode != 0 and n_fail == 0:
-        n_fail = 1
-    failed += n_fail
+    procs = []
+    for i, group in enumerate(groups):
+        # a base temp folder per lane: pytest prunes older numbered ones
+        cmd = [sys.executable, "-m", "pytest", "-q", "-p", "no:cacheprovider", "--durations=15",
+               f"--basetemp={build / 'pytest-tmp' / f'lane{i}'}", *[str(ROOT / x) for x in group]]
+        if k:
+            cmd += ["-k", k]
+        # the VM lane at nice 10: its lockstep runs wait out a slow tick, while the
+        # real-time runs of the other lane need a core when their deadline comes
+        vm_lane = len(groups) > 1 and group == [VM_PATHS[0]]
+        procs.append((group, subprocess.Popen(cmd, env=env, stdout=subprocess.PIPE, stderr=subprocess.PIPE,
+                                              text=True, preexec_fn=(lambda: os.nice(10)) if vm_lane else None)))
+    passed = failed = 0
+    for group, p in procs:
+        out, err = p.communicate()
+        print(f"-- {' '.join(group)}")
+        print(out[-20000:], err[-4000:])
+        m = re.search(r"(\d+) passed", out)
+        f = re.search(r"(\d+) failed", out)
+        e = re.search(r"(\d+) error", out)
+        passed += int(m.group(1)) if m else 0
+        n_fail = (int(f.group(1)) if f else 0) + (int(e.group(1)) if e else 0)
+        if p.returncode not in (0, 5) and n_fail == 0:   # 5: no test collected (a -k filter)
+            n_fail = 1
+        failed += n_fail
     return passed, failed
 
 
@@ -165,6 +182,7 @@ def run_fuzz(build, seconds):
 
 STAGES = ("unit", "integration", "asan", "fuzz")
 INTEGRATION_PATHS = ("tests/integration", "tests/hil", "tests/mcu")
+VM_PATHS = ("tests/hil",)
 # make check: the closed loops of the three robots over LCM in lockstep (no VM, no real-time run).
 CHECK_PATHS = ("tests/integration/test_arm2_closed_loop.py", "tests/integration/test_puma_closed_loop.py",
                "tests/integration/test_tendon_closed_loop.py")

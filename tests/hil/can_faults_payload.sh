@@ -21,7 +21,6 @@ cd /hil
 export LCM_DEFAULT_URL="udpm://239.255.76.67:7667?ttl=0&recv_buf_size=4194304"
 # the logger keeps every message only if the kernel grants its receive buffer
 echo 4194304 > /proc/sys/net/core/rmem_max
-block() { echo "$1-BEGIN"; gzip -c "$2" | base64; echo "$1-END"; }
 
 # One phase with can_inject as the plant: NAME STALE_TICKS then can_inject's arguments.
 plant_phase() {
@@ -37,7 +36,7 @@ plant_phase() {
     sleep 0.3
     kill -INT $LG; wait $LG || true
     N=$(echo $name | tr a-z A-Z)
-    block INJ-$N /tmp/inj_$name.json; block FW-$N /tmp/fw_$name.txt; block LOG-$N /tmp/$name.lcmlog
+    hil-block INJ-$N /tmp/inj_$name.json; hil-block FW-$N /tmp/fw_$name.txt; hil-block LOG-$N /tmp/$name.lcmlog
 }
 
 # A generous freshness limit for A: under TCG the 1,000-frame burst takes the
@@ -62,4 +61,4 @@ rc=0; wait $FW || rc=$?; echo fw_b_rc=$rc
 wait $INJ || true
 sleep 0.3
 kill -INT $LG; wait $LG || true
-block INJ-B /tmp/inj_b.json; block FW-B /tmp/fw_b.txt; block HEAP-B /tmp/heap.txt; block LOG-B /tmp/b.lcmlog
+hil-block INJ-B /tmp/inj_b.json; hil-block FW-B /tmp/fw_b.txt; hil-block HEAP-B /tmp/heap.txt; hil-block LOG-B /tmp/b.lcmlog

@@ -6,7 +6,8 @@
  *     plays the 2-link arm's plant itself over CAN FD at 1 kHz (absolute
  *     deadlines): `good` valid state frames at a fixed pose, with (--bad 1)
  *     the bad frames of the schedule below after state 350 and the burst
- *     after state 400, then silence (state loss); with --resume N, N more
+ *     after state 400, then silence (state loss: silence-ms, and on until the
+ *     firmware's first safe command, 5 s at most); with --resume N, N more
  *     good states after the silence, numbered on the plant's clock (the
  *     first is state good + silence-ms), then --tail-ms of silence.
  *     It reads the firmware's command frames all along.
@@ -272,6 +273,17 @@ static void quiet_ms(long ms)
     while (now_ns() < t_end) drain(1);
 }
 
+/* The state loss: silence for ms and on until the firmware's first safe
+ * command, at most 5 s more. Under TCG on a loaded host the firmware may run
+ * fewer ticks than the wall clock's in ms; the silence must outlast its
+ * freshness limit in its own ticks, and the states resumed after it stay
+ * numbered on the plant's clock (good + ms) whatever its wall length. */
+static void silence_until_fault(long ms)
+{
+    const int64_t t0 = now_ns(), t_end = t0 + ms * 1000000LL, t_max = t_end + 5000000000LL;
+    for (int64_t t = t0; t < t_end || (st.cmds_safe == 0 && t < t_max); t = now_ns()) drain(1);
+}
+
 static int run_plant(long good, long silence_ms, int bad, long resume, long tail_ms)
 {
     const int64_t period = 1000000;
@@ -294,7 +306,7 @@ static int run_plant(long good, long silence_ms, int bad, long resume, long tail
         drain(0);
         t += period;
     }
-    quiet_ms(silence_ms);
+    silence_until_fault(silence_ms);
     if (resume > 0) {
         t = now_ns();
         for (long i = 0; i < resume; ++i) {

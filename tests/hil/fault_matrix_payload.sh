@@ -16,7 +16,6 @@ set -e
 cd /hil
 export LCM_DEFAULT_URL="udpm://239.255.76.67:7667?ttl=0&recv_buf_size=4194304"
 echo 4194304 > /proc/sys/net/core/rmem_max
-block() { echo "$1-BEGIN"; gzip -c "$2" | base64; echo "$1-END"; }
 
 cell() {   # NAME CLOCK DURATION SIM-INJECT-ARGS...
     name=$1; clock=$2; dur=$3; shift 3
@@ -31,7 +30,7 @@ cell() {   # NAME CLOCK DURATION SIM-INJECT-ARGS...
     sleep 0.3
     kill -INT $LG; wait $LG || true
     echo "rc $name fw=$frc sim=$src"
-    block LOG-$name /tmp/$name.lcmlog; block FW-$name /tmp/fw_$name.txt; block SIM-$name /tmp/sim_$name.txt
+    hil-block LOG-$name /tmp/$name.lcmlog; hil-block FW-$name /tmp/fw_$name.txt; hil-block SIM-$name /tmp/sim_$name.txt
     rm -f /tmp/$name.lcmlog
 }
 

@@ -12,7 +12,6 @@ cd /hil
 export LCM_DEFAULT_URL="udpm://239.255.76.67:7667?ttl=0&recv_buf_size=4194304"
 # the logger keeps every message only if the kernel grants its receive buffer
 echo 4194304 > /proc/sys/net/core/rmem_max
-block() { echo "$1-BEGIN"; gzip -c "$2" | base64; echo "$1-END"; }
 bin/rcs-logger --quiet /tmp/run.lcmlog &
 LG=$!
 if [ -x bin/candump ]; then bin/candump -L vcan0 > /tmp/can.log & CD=$!; fi
@@ -25,5 +24,5 @@ frc=0; wait $FW || frc=$?
 echo fw_rc=$frc; echo sim_rc=$src
 sleep 0.5
 kill -INT $LG; wait $LG || true
-block LOG /tmp/run.lcmlog; block FW /tmp/fw.txt; block SIM /tmp/sim.txt
-if [ -n "${CD:-}" ]; then kill $CD; wait $CD || true; block CANDUMP /tmp/can.log; fi
+hil-block LOG /tmp/run.lcmlog; hil-block FW /tmp/fw.txt; hil-block SIM /tmp/sim.txt
+if [ -n "${CD:-}" ]; then kill $CD; wait $CD || true; hil-block CANDUMP /tmp/can.log; fi

@@ -1,9 +1,10 @@
 #!/bin/bash
 # Hardware-in-the-loop VM: boots Debian's linux-image-6.1.*-amd64 kernel under
 # qemu-system-x86_64 (TCG, no KVM needed) with a busybox initramfs that loads
-# can, can-raw, can-dev and vcan, creates vcan0, runs a payload script and
-# powers off. The payload's output and exit code come back on the serial
-# console between markers.
+# can, can-raw, can-dev, vcan and virtio_console, creates vcan0, runs a payload
+# script and powers off. The payload's output and exit code come back on the
+# serial console between markers, the files it sends with `hil-block NAME
+# FILE` on a virtio serial port (printed after the console's output).
 #
 #   tests/hil/vm.sh prepare
 #       Fills the cache (default build/hil/, override with HIL_CACHE): downloads
@@ -36,8 +37,10 @@ CACHE="${HIL_CACHE:-$ROOT/build/hil}"
 QEMU="${HIL_QEMU:-qemu-system-x86_64}"
 PY="${PY:-/usr/bin/python3}"
 [ -x "$PY" ] || PY=python3
-MODULES=(can can-raw can-dev vcan)
-BASE_VERSION=3   # bump when the base initramfs layout or /init changes
+# virtio_pci + virtio_console: the data port (hil-block), far faster under
+# TCG than the 16550 console for the logs that come back.
+MODULES=(can can-raw can-dev vcan virtio_pci virtio_console)
+BASE_VERSION=4   # bump when the base initramfs layout or /init changes
 
 die() { echo "vm.sh: ERROR: $*" >&2; exit 125; }
 note() { echo "vm.sh: $*" >&2; }
@@ -117,18 +120,23 @@ extract_vmlinux() {
     touch "$kdir/vmlinux.none"
 }
 
+has_modules() {   # the cached kernel holds every module of MODULES
+    local n
+    for n in "${MODULES[@]}"; do grep -qx "${n//-/_}" "$1/modules.list" 2>/dev/null || return 1; done
+}
+
 prepare_kernel() {
     local pkg kdir tmp t0 ver f n
     pkg="$(resolve_kernel_pkg)"
     if [ -z "$pkg" ]; then
         local cached
         cached="$(ls -d "$CACHE"/kernel/linux-image-6.1.*-amd64 2>/dev/null | sort -V | tail -n1 || true)"
-        [ -n "$cached" ] && [ -f "$cached/done" ] || die "cannot resolve the linux-image-6.1.*-amd64 package with apt-cache (run 'apt-get update'; or set HIL_KERNEL_PKG) and no kernel is cached in $CACHE/kernel"
+        [ -n "$cached" ] && [ -f "$cached/done" ] && has_modules "$cached" || die "cannot resolve the linux-image-6.1.*-amd64 package with apt-cache (run 'apt-get update'; or set HIL_KERNEL_PKG) and no kernel is cached in $CACHE/kernel"
         note "apt-cache cannot resolve the kernel package; using the cached $(basename "$cached")"
         KDIR="$cached"; extract_vmlinux "$KDIR"; return
     fi
     kdir="$CACHE/kernel/$pkg"
-    if [ -f "$kdir/done" ]; then KDIR="$kdir"; extract_vmlinux "$KDIR"; return; fi
+    if [ -f "$kdir/done" ] && has_modules "$kdir"; then KDIR="$kdir"; extract_vmlinux "$KDIR"; return; fi
     need_tool apt-get dpkg-deb xz
     rm -rf "$kdir"; mkdir -p "$kdir/modules"
     tmp="$(mktemp -d "$CACHE/tmp.kernel.XXXXXX")"
@@ -230,6 +238,18 @@ echo "HIL-BOOTED-$NONCE uptime=$(cut -d' ' -f1 /proc/uptime) kernel=$(uname -r)"
 for m in $(cat /lib/modules/hil/modules.list); do
     insmod "/lib/modules/hil/$m.ko" || fatal "insmod $m failed"
 done
+# The data port: hil-block NAME FILE writes FILE there (gzip + base64 between
+# NAME-BEGIN and NAME-END); vm.sh prints it after the console's output.
+HIL_DATA=""
+for i in 1 2 3 4 5 6 7 8 9 10; do
+    for p in /sys/class/virtio-ports/*; do
+        [ "$(cat "$p/name" 2>/dev/null)" = hil.data ] && [ -e "/dev/${p##*/}" ] && HIL_DATA="/dev/${p##*/}"
+    done
+    [ -n "$HIL_DATA" ] && break
+    sleep 0.2
+done
+[ -n "$HIL_DATA" ] || fatal "the virtio data port hil.data is missing"
+export HIL_DATA
 ip link set lo up
 ip link set lo multicast on 2>/dev/null
 ip route add 224.0.0.0/4 dev lo 2>/dev/null
@@ -245,6 +265,7 @@ cd /hil
 echo "HIL-BEGIN-$NONCE uptime=$(cut -d' ' -f1 /proc/uptime)"
 sh /hil/payload.sh </dev/null
 rc=$?
+echo "HIL-DATA-END-$NONCE" > "$HIL_DATA"
 echo "HIL-END-$NONCE rc=$rc uptime=$(cut -d' ' -f1 /proc/uptime)"
 sync
 poweroff -f
@@ -286,6 +307,8 @@ build_base() {
     echo "root:x:0:" > "$stage/etc/group"
     printf '127.0.0.1 localhost\n' > "$stage/etc/hosts"
     write_init "$stage/init"
+    printf '#!/bin/sh\n# hil-block NAME FILE: FILE, gzip + base64, between NAME-BEGIN and NAME-END on the data port\n{ echo "$1-BEGIN"; gzip -c "$2" | base64; echo "$1-END"; } > "$HIL_DATA"\n' > "$stage/bin/hil-block"
+    chmod 755 "$stage/bin/hil-block"
     "$PY" "$HERE/mkcpio.py" "$stage.cpio" "$stage" --chardev dev/console:5:1 --chardev dev/null:1:3
     mv "$stage.cpio" "$base"
     rm -rf "$stage"
@@ -350,7 +373,9 @@ cmd_run() {
     local -a qemu=("$QEMU" -machine pc,accel=tcg -cpu max -smp "$smp" -m "$mem"
         -kernel "$kimg" -initrd "$run/initrd"
         -append "console=ttyS0 rdinit=/init panic=-1 quiet loglevel=3 mitigations=off clocksource=tsc tsc=reliable"
-        -display none -monitor none -serial stdio -no-reboot -nodefaults -net none)
+        -display none -monitor none -serial stdio -no-reboot -nodefaults -net none
+        -device virtio-serial-pci,id=vser -chardev "file,id=hildata,path=$run/data.txt"
+        -device virtserialport,bus=vser.0,chardev=hildata,name=hil.data)
     if [ "$verbose" = 1 ]; then
         timeout --kill-after=5 "$timeout" "${qemu[@]}" </dev/null 2>"$run/qemu.err" | tee "$log" >&2 || rc=$?
     else
@@ -377,6 +402,11 @@ cmd_run() {
     grep -aq "^HIL-VCAN-$nonce" "$log.txt" || { tail_log; die "vcan0 missing: the VM never reported it"; }
     # The payload's output: the lines between the markers.
     sed -n "/^HIL-BEGIN-$nonce/,/^HIL-END-$nonce/{/^HIL-BEGIN-$nonce/d;/^HIL-END-$nonce/d;p}" "$log.txt"
+    # then what came on the data port, complete (its end marker) or not at all
+    if [ -n "$end" ] && ! grep -aq "^HIL-DATA-END-$nonce" "$run/data.txt" 2>/dev/null; then
+        tail_log; die "the data port's output is incomplete (no HIL-DATA-END marker)"
+    fi
+    grep -av "^HIL-DATA-END-$nonce" "$run/data.txt" 2>/dev/null || true
     if [ -z "$end" ]; then
         tail_log
         if [ "$rc" = 124 ] || [ "$rc" = 137 ]; then
