@@ -6,6 +6,8 @@
 #include <cstdlib>
 #include <cstring>
 
+#include "rcs/parse_number.hpp"
+
 namespace rcs_sim {
 
 extern const char kHelp[];
@@ -93,24 +95,8 @@ const char kHelp[] =
 
 namespace {
 
-double parse_double(const std::string& opt, const std::string& s) {
-  errno = 0;
-  char* end = nullptr;
-  const double v = std::strtod(s.c_str(), &end);
-  if (s.empty() || *end != '\0' || errno == ERANGE || !std::isfinite(v))
-    throw UsageError(opt + ": '" + s + "' is not a finite number");
-  return v;
-}
-
-long parse_long(const std::string& opt, const std::string& s, long lo, long hi) {
-  errno = 0;
-  char* end = nullptr;
-  const long v = std::strtol(s.c_str(), &end, 10);
-  if (s.empty() || *end != '\0' || errno == ERANGE || v < lo || v > hi)
-    throw UsageError(opt + ": '" + s + "' must be an integer in [" + std::to_string(lo) + ", " +
-                     std::to_string(hi) + "]");
-  return v;
-}
+using rcs::parse_double;
+using rcs::parse_long;
 
 // "a,b,c": count numbers (0: any count from 1 to 7).
 std::vector<double> parse_list(const std::string& opt, const std::string& s, std::size_t count = 0) {

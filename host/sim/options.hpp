@@ -8,14 +8,13 @@
 
 #include "faults.hpp"
 #include "plant.hpp"
+#include "rcs/parse_number.hpp"
 
 namespace rcs_sim {
 
 enum Exit { kOk = 0, kError = 1, kUsage = 2, kNoController = 3, kStopped = 4 };
 
-struct UsageError : std::runtime_error {
-  using std::runtime_error::runtime_error;
-};
+using rcs::UsageError;  // a one-line error of the command line
 
 struct Options {
   std::string robot, lcm_url, start_pose;

@@ -5,7 +5,6 @@
 #include <unistd.h>
 
 #include <chrono>
-#include <cerrno>
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
@@ -14,6 +13,7 @@
 #include <string>
 #include <vector>
 
+#include "rcs/parse_number.hpp"
 #include "rcs/robot_file.hpp"
 #include "rcs/serial_link.hpp"
 #include "rcs_ident/candump.hpp"
@@ -102,27 +102,7 @@ const char kHelp[] =
     "\n"
     "Exit: 0 done, 1 bad input or failed fit, 2 bad command line.\n";
 
-struct UsageError : std::runtime_error {
-  using std::runtime_error::runtime_error;
-};
-
-double to_double(const std::string& opt, const std::string& s) {
-  errno = 0;
-  char* end = nullptr;
-  const double v = std::strtod(s.c_str(), &end);
-  if (s.empty() || *end != '\0' || errno == ERANGE || !std::isfinite(v))
-    throw UsageError(opt + ": '" + s + "' is not a finite number");
-  return v;
-}
-
-long to_long(const std::string& opt, const std::string& s, long lo, long hi) {
-  errno = 0;
-  char* end = nullptr;
-  const long v = std::strtol(s.c_str(), &end, 10);
-  if (s.empty() || *end != '\0' || errno == ERANGE || v < lo || v > hi)
-    throw UsageError(opt + ": '" + s + "' must be an integer in [" + std::to_string(lo) + ", " + std::to_string(hi) + "]");
-  return v;
-}
+using rcs::UsageError;
 
 struct Args {
   std::map<std::string, std::string> kv;
@@ -230,11 +210,11 @@ int cmd_identify(int argc, char** argv) {
   };
   ModelOptions mo;
   if (a.has("--coulomb-vel-scale")) {
-    mo.coulomb_vel_scale = to_double("--coulomb-vel-scale", a.get("--coulomb-vel-scale"));
+    mo.coulomb_vel_scale = rcs::parse_double("--coulomb-vel-scale", a.get("--coulomb-vel-scale"));
     if (!(mo.coulomb_vel_scale > 0)) throw UsageError("--coulomb-vel-scale must be > 0");
   }
   if (a.has("--stribeck-vel")) {
-    mo.stribeck_vel = to_double("--stribeck-vel", a.get("--stribeck-vel"));
+    mo.stribeck_vel = rcs::parse_double("--stribeck-vel", a.get("--stribeck-vel"));
     if (!(mo.stribeck_vel > 0)) throw UsageError("--stribeck-vel must be > 0");
   }
   const bool from_can = a.has("--candump");
@@ -260,23 +240,23 @@ int cmd_identify(int argc, char** argv) {
   if (ro.torque_source == "command") ro.command_channel = "ARM_COMMAND";
   if (ro.torque_source == "tension") ro.command_channel = "TENDON_COMMAND";
   ro.command_channel = a.get("--command-channel", ro.command_channel);
-  if (a.has("--cutoff-hz")) fo.cutoff_hz = to_double("--cutoff-hz", a.get("--cutoff-hz"));
+  if (a.has("--cutoff-hz")) fo.cutoff_hz = rcs::parse_double("--cutoff-hz", a.get("--cutoff-hz"));
   if (!(fo.cutoff_hz > 0)) throw UsageError("--cutoff-hz must be > 0");
   if (a.has("--reversal-guard")) {
-    fo.reversal_guard_s = to_double("--reversal-guard", a.get("--reversal-guard"));
+    fo.reversal_guard_s = rcs::parse_double("--reversal-guard", a.get("--reversal-guard"));
     if (fo.reversal_guard_s < 0) throw UsageError("--reversal-guard must be >= 0");
   }
-  if (a.has("--decimate")) fo.decimate = static_cast<int>(to_long("--decimate", a.get("--decimate"), 1, 100000));
+  if (a.has("--decimate")) fo.decimate = static_cast<int>(rcs::parse_long("--decimate", a.get("--decimate"), 1, 100000));
   SolveOptions so;
   so.loss = a.get("--loss", "none");
   if (so.loss != "none" && so.loss != "huber" && so.loss != "cauchy") throw UsageError("--loss must be none, huber or cauchy");
-  if (a.has("--loss-scale")) so.loss_scale = to_double("--loss-scale", a.get("--loss-scale"));
+  if (a.has("--loss-scale")) so.loss_scale = rcs::parse_double("--loss-scale", a.get("--loss-scale"));
   if (!(so.loss_scale > 0)) throw UsageError("--loss-scale must be > 0");
   so.physical = a.has("--physical");
   so.progress = !quiet;
   const bool consistent = a.has("--consistent");
   double prior_weight = 0.1;
-  if (a.has("--prior-weight")) prior_weight = to_double("--prior-weight", a.get("--prior-weight"));
+  if (a.has("--prior-weight")) prior_weight = rcs::parse_double("--prior-weight", a.get("--prior-weight"));
   if (!(prior_weight > 0)) throw UsageError("--prior-weight must be > 0");
   if (consistent && so.physical) throw UsageError("--consistent and --physical exclude each other (--consistent is the stronger)");
   so.allow_undetermined = consistent;
@@ -408,11 +388,11 @@ int cmd_identify(int argc, char** argv) {
 
 int cmd_excite_sweep(const Args& a, int argc, char** argv) {
   SweepOptions o;
-  if (a.has("--v-min")) o.v_min = to_double("--v-min", a.get("--v-min"));
-  if (a.has("--v-max")) o.v_max = to_double("--v-max", a.get("--v-max"));
-  if (a.has("--levels")) o.levels = static_cast<int>(to_long("--levels", a.get("--levels"), 2, 32));
-  if (a.has("--margin")) o.margin = to_double("--margin", a.get("--margin"));
-  if (a.has("--cruise-max")) o.cruise_max_s = to_double("--cruise-max", a.get("--cruise-max"));
+  if (a.has("--v-min")) o.v_min = rcs::parse_double("--v-min", a.get("--v-min"));
+  if (a.has("--v-max")) o.v_max = rcs::parse_double("--v-max", a.get("--v-max"));
+  if (a.has("--levels")) o.levels = static_cast<int>(rcs::parse_long("--levels", a.get("--levels"), 2, 32));
+  if (a.has("--margin")) o.margin = rcs::parse_double("--margin", a.get("--margin"));
+  if (a.has("--cruise-max")) o.cruise_max_s = rcs::parse_double("--cruise-max", a.get("--cruise-max"));
   if (!(o.v_min > 0) || o.v_max < 0 || (o.v_max > 0 && o.v_max <= o.v_min)) throw UsageError("need 0 < --v-min < --v-max");
   if (!(o.margin >= 0 && o.margin < 0.5)) throw UsageError("--margin must be in [0, 0.5)");
   if (!(o.cruise_max_s >= o.cruise_min_s)) throw UsageError("--cruise-max must be >= 0.5 s");
@@ -438,17 +418,17 @@ int cmd_excite(int argc, char** argv) {
                        {"--quiet", "--sweep"});
   if (a.has("--sweep")) return cmd_excite_sweep(a, argc, argv);
   ExciteOptions o;
-  if (a.has("--harmonics")) o.harmonics = static_cast<int>(to_long("--harmonics", a.get("--harmonics"), 2, 30));
-  if (a.has("--base-frequency-hz")) o.f0_hz = to_double("--base-frequency-hz", a.get("--base-frequency-hz"));
+  if (a.has("--harmonics")) o.harmonics = static_cast<int>(rcs::parse_long("--harmonics", a.get("--harmonics"), 2, 30));
+  if (a.has("--base-frequency-hz")) o.f0_hz = rcs::parse_double("--base-frequency-hz", a.get("--base-frequency-hz"));
   if (!(o.f0_hz > 0 && o.f0_hz <= 10)) throw UsageError("--base-frequency-hz must be in (0, 10]");
-  if (a.has("--qdd-max")) o.qdd_max = to_double("--qdd-max", a.get("--qdd-max"));
-  if (a.has("--margin")) o.margin = to_double("--margin", a.get("--margin"));
+  if (a.has("--qdd-max")) o.qdd_max = rcs::parse_double("--qdd-max", a.get("--qdd-max"));
+  if (a.has("--margin")) o.margin = rcs::parse_double("--margin", a.get("--margin"));
   if (!(o.margin >= 0 && o.margin < 0.5)) throw UsageError("--margin must be in [0, 0.5)");
-  if (a.has("--f-min")) o.f_min = to_double("--f-min", a.get("--f-min"));
-  if (a.has("--f-max")) o.f_max = to_double("--f-max", a.get("--f-max"));
+  if (a.has("--f-min")) o.f_min = rcs::parse_double("--f-min", a.get("--f-min"));
+  if (a.has("--f-max")) o.f_max = rcs::parse_double("--f-max", a.get("--f-max"));
   if (!(o.f_min >= 0 && o.f_max > o.f_min)) throw UsageError("need 0 <= --f-min < --f-max");
-  if (a.has("--iterations")) o.iterations = static_cast<int>(to_long("--iterations", a.get("--iterations"), 1, 1000000));
-  if (a.has("--seed")) o.seed = static_cast<unsigned>(to_long("--seed", a.get("--seed"), 0, 1L << 31));
+  if (a.has("--iterations")) o.iterations = static_cast<int>(rcs::parse_long("--iterations", a.get("--iterations"), 1, 1000000));
+  if (a.has("--seed")) o.seed = static_cast<unsigned>(rcs::parse_long("--seed", a.get("--seed"), 0, 1L << 31));
   o.progress = !a.has("--quiet");
   const std::string out = a.need("--out");
   const IdentModel m = IdentModel::load(a.need("--robot"));
@@ -483,13 +463,13 @@ int cmd_synth(int argc, char** argv) {
                         "--seed", "--out"},
                        {});
   SynthOptions o;
-  if (a.has("--duration")) o.duration_s = to_double("--duration", a.get("--duration"));
+  if (a.has("--duration")) o.duration_s = rcs::parse_double("--duration", a.get("--duration"));
   if (!(o.duration_s > 0 && o.duration_s <= 3600)) throw UsageError("--duration must be in (0, 3600]");
-  if (a.has("--encoder-counts")) o.encoder_counts = to_long("--encoder-counts", a.get("--encoder-counts"), 0, 1L << 40);
-  if (a.has("--tau-noise-rel")) o.tau_noise_rel = to_double("--tau-noise-rel", a.get("--tau-noise-rel"));
-  if (a.has("--q-noise-rad")) o.q_noise_rad = to_double("--q-noise-rad", a.get("--q-noise-rad"));
+  if (a.has("--encoder-counts")) o.encoder_counts = rcs::parse_long("--encoder-counts", a.get("--encoder-counts"), 0, 1L << 40);
+  if (a.has("--tau-noise-rel")) o.tau_noise_rel = rcs::parse_double("--tau-noise-rel", a.get("--tau-noise-rel"));
+  if (a.has("--q-noise-rad")) o.q_noise_rad = rcs::parse_double("--q-noise-rad", a.get("--q-noise-rad"));
   if (o.tau_noise_rel < 0 || o.q_noise_rad < 0) throw UsageError("noise levels must be >= 0");
-  if (a.has("--seed")) o.seed = static_cast<uint64_t>(to_long("--seed", a.get("--seed"), 0, 1L << 62));
+  if (a.has("--seed")) o.seed = static_cast<uint64_t>(rcs::parse_long("--seed", a.get("--seed"), 0, 1L << 62));
   const IdentModel m = IdentModel::load(a.need("--robot"));
   const Excitation e = read_excitation(a.need("--excitation"));
   const std::string out = a.need("--out");
@@ -535,7 +515,7 @@ int cmd_validate(int argc, char** argv) {
   o.fw_robot = a.need("--robot");
   o.fw_args = split(a.get("--fw-args"), ' ');
   o.sim_args = split(a.get("--sim-args"), ' ');
-  o.duration_s = to_double("--duration", a.need("--duration"));
+  o.duration_s = rcs::parse_double("--duration", a.need("--duration"));
   if (!(o.duration_s > 0 && o.duration_s <= 3600)) throw UsageError("--duration must be in (0, 3600]");
   const std::string log = a.need("--log");
   std::vector<std::pair<std::string, std::string>> plants;
