@@ -3,13 +3,15 @@
 // protocol, it does not share the firmware's codec). State frames carry
 // COUNTER = seq mod 2^(the signal's bits): 16 classic, 65536 CAN FD; a
 // command names the state it answers by STATE_ECHO and is complete when
-// every command frame of one COUNTER value has arrived.
+// every command frame of one COUNTER value has arrived. The port to the
+// firmware over CAN (port.hpp).
 #pragma once
 
 #include <linux/can.h>
 #include <linux/can/error.h>
 #include <linux/can/raw.h>
 #include <net/if.h>
+#include <poll.h>
 #include <sys/ioctl.h>
 #include <sys/socket.h>
 #include <unistd.h>
@@ -24,12 +26,13 @@
 #include <string>
 #include <vector>
 
+#include "port.hpp"
 #include "rcs/dbc.hpp"
 #include "rcs/serial_link.hpp"
 
 namespace rcs_sim {
 
-class CanPort {
+class CanPort : public Port {
  public:
   // robot: the robot file's name (arm2, puma560*, xjoint*); n joints; tendons:
   // commands carry tensions; fd: the CAN FD frame set, else classic.
@@ -45,6 +48,8 @@ class CanPort {
       const int frames = tendons ? 1 : (n + 2) / 3;
       for (int k = 0; k < frames; ++k) cmd_.push_back(need(prefix + "_CMD_" + std::to_string(k)));
     }
+    const rcs::DbcSignal* echo = cmd_[0]->signal("STATE_ECHO");
+    echo_modulus_ = int64_t{1} << (echo ? echo->length : 4);
     fd_sock_ = socket(PF_CAN, SOCK_RAW, CAN_RAW);
     if (fd_sock_ < 0) throw std::runtime_error("CAN: socket(PF_CAN): " + std::string(std::strerror(errno)));
     const int on = 1;
@@ -65,12 +70,15 @@ class CanPort {
       throw std::runtime_error("CAN: bind " + iface + ": " + std::strerror(errno));
     fcntl(fd_sock_, F_SETFL, O_NONBLOCK);
   }
-  ~CanPort() {
+  ~CanPort() override {
     if (fd_sock_ >= 0) close(fd_sock_);
   }
-  int fd() const { return fd_sock_; }
+  const char* name() const override { return "CAN"; }
+  int fd() const override { return fd_sock_; }
 
-  void send_state(int64_t seq, const rcs::VecN& q, const rcs::VecN& qd) {
+  void send_state(const StateSample& s) override {
+    const int64_t seq = s.seq;
+    const rcs::VecN &q = s.q, &qd = s.qd;
     for (std::size_t i = 0; i < state_.size(); ++i) {
       const rcs::DbcSignal* counter = state_[i]->signal("COUNTER");
       const int64_t modulus = int64_t{1} << (counter ? counter->length : 4);
@@ -94,7 +102,6 @@ class CanPort {
         if (!std::isfinite(kv.second) || (sig && !in_range)) {
           invalid.push_back(kv.first);
           kv.second = 0.0;
-          ++invalid_values;
         }
       }
       std::vector<uint8_t> data = rcs::dbc_encode(*state_[i], v);
@@ -107,17 +114,37 @@ class CanPort {
   // reports entering bus-off with (linux/can/error.h). Receivers see it only
   // with an error mask (CAN_RAW_ERR_FILTER, candump -e); the firmware's
   // socket has none and sees the state loss.
-  void send_bus_off() {
+  void send_bus_off() override {
     can_frame cf{};
     cf.can_id = CAN_ERR_FLAG | CAN_ERR_BUSOFF;
     cf.can_dlc = CAN_ERR_DLC;
-    if (write(fd_sock_, &cf, CAN_MTU) != static_cast<ssize_t>(CAN_MTU)) ++write_errors;
-    else ++error_frames;
+    if (write(fd_sock_, &cf, CAN_MTU) != static_cast<ssize_t>(CAN_MTU)) ++c_.write_errors;
+    else ++c_.error_frames;
   }
 
-  // Drains the socket; on each complete command calls done(inputs, echo, safe).
-  // Counts frames it cannot use in *bad.
-  void drain(const std::function<void(const rcs::VecN&, int echo, bool safe)>& done, int64_t* bad) {
+  // A NaN or out-of-range value is sent as the signal's invalid raw value:
+  // the firmware refuses the state and sends no answer.
+  bool answerable(const StateSample& s) const override { return s.q.allFinite() && s.qd.allFinite(); }
+
+  int receive(int timeout_ms, int64_t awaited_seq, const CommandSink& sink) override {
+    pollfd p = {fd_sock_, POLLIN, 0};
+    if (poll(&p, 1, timeout_ms) <= 0) return 0;
+    drain([&](const rcs::VecN& u, int echo) {
+      ++c_.received;
+      if (!inputs_valid(u, tendons_)) {
+        ++c_.rejected;
+        return;
+      }
+      // the state it answers: the newest seq <= the awaited one with those low bits
+      sink(u, awaited_seq - ((awaited_seq - echo) % echo_modulus_ + echo_modulus_) % echo_modulus_);
+    });
+    return 1;
+  }
+
+ private:
+  // Reads the socket empty; on each complete command calls done(inputs, echo).
+  // Counts the frames it cannot use as malformed.
+  void drain(const std::function<void(const rcs::VecN&, int echo)>& done) {
     for (int i = 0; i < 4096; ++i) {
       canfd_frame cf{};
       const ssize_t r = read(fd_sock_, &cf, sizeof cf);
@@ -127,7 +154,7 @@ class CanPort {
       for (std::size_t k = 0; k < cmd_.size(); ++k)
         if (cmd_[k] == m) which = static_cast<int>(k);
       if (which < 0 || cf.len != m->length || (r == CANFD_MTU) != fd_) {
-        ++*bad;
+        ++c_.malformed;
         continue;
       }
       const auto v = rcs::dbc_decode(*m, cf.data, cf.len);
@@ -140,7 +167,6 @@ class CanPort {
       }
       mask_ |= 1u << which;
       echo_ = static_cast<int>(v.at("STATE_ECHO"));
-      safe_ = v.at("MODE") != 0;
       for (const auto& kv : v) {
         const std::string& name = kv.first;
         const std::string base = tendons_ ? "TENSION_" : "TAU_";
@@ -148,12 +174,11 @@ class CanPort {
       }
       if (mask_ == (1u << cmd_.size()) - 1) {
         collecting_ = false;
-        done(inputs_, echo_, safe_);
+        done(inputs_, echo_);
       }
     }
   }
 
- private:
   static void set_invalid(const rcs::DbcMessage& m, const std::string& name, std::vector<uint8_t>* data) {
     const rcs::DbcSignal* sig = m.signal(name);
     if (!sig) return;
@@ -176,20 +201,17 @@ class CanPort {
     if (fd_) cf.flags = CANFD_BRS;
     std::memcpy(cf.data, data.data(), data.size());
     const std::size_t mtu = fd_ ? CANFD_MTU : CAN_MTU;
-    if (write(fd_sock_, &cf, mtu) != static_cast<ssize_t>(mtu)) ++write_errors;
+    if (write(fd_sock_, &cf, mtu) != static_cast<ssize_t>(mtu)) ++c_.write_errors;
   }
 
- public:
-  int64_t write_errors = 0, error_frames = 0, invalid_values = 0;  // signals sent as invalid raw
-
- private:
   rcs::Dbc dbc_;
   int n_;
   bool tendons_, fd_;
   std::vector<const rcs::DbcMessage*> state_, cmd_;
   int fd_sock_ = -1;
-  bool collecting_ = false, safe_ = false;
+  bool collecting_ = false;
   int counter_ = 0, echo_ = 0;
+  int64_t echo_modulus_ = 16;
   uint32_t mask_ = 0;
   rcs::VecN inputs_;
 };

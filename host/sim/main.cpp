@@ -18,7 +18,10 @@
 // Exit codes: 0 done, 1 runtime error or signal, 2 bad command line or robot
 // file, 3 no controller on CTRL_CONFIG, 4 controller stopped answering.
 // The parts: options.{hpp,cpp} (the option table), sim_loop.{hpp,cpp} (the
-// clocks, the plant step, injection and telemetry), can_port.hpp (CAN).
+// clocks), plant_step.{hpp,cpp} (one tick of the plant), port.hpp (the seam
+// to the firmware) with lcm_port.{hpp,cpp} and can_port.hpp, faults.hpp
+// (injection), telemetry.{hpp,cpp} (ARM_TRUTH, SIM_STATUS, PLANT_CONFIG,
+// SIM_FAULTS, the exit summary).
 #include <lcm/lcm-cpp.hpp>
 #include <signal.h>
 

@@ -1,0 +1,83 @@
+#include "lcm_port.hpp"
+
+#include <Eigen/Core>
+#include <iterator>
+#include <stdexcept>
+
+#include "lcm_publish.hpp"
+#include "rcs/arm_command_t.hpp"
+#include "rcs/tendon_command_t.hpp"
+
+namespace rcs_sim {
+
+LcmPort::LcmPort(const std::string& url, int n, bool tendons) : lcm_(url), n_(n) {
+  if (!lcm_.good()) throw std::runtime_error("cannot open LCM for the port (url '" + url + "')");
+  state_.num_joints = n;
+  if (tendons) lcm_.subscribe("TENDON_COMMAND", &LcmPort::on_tendon_command, this);
+  else lcm_.subscribe("ARM_COMMAND", &LcmPort::on_arm_command, this);
+}
+
+void LcmPort::send_state(const StateSample& s) {
+  state_.seq = s.seq;
+  state_.t_us = s.t_us;
+  for (int i = 0; i < n_; ++i) {
+    state_.q_rad[i] = s.q(i);
+    state_.qd_rad_s[i] = s.qd(i);
+    state_.tau_applied_nm[i] = s.tau(i);
+  }
+  publish_message(lcm_, "ARM_STATE", state_, &buf_);
+}
+
+// The first message within timeout_ms, then every one already queued. The
+// messages carry the whole state seq: awaited_seq is not needed.
+int LcmPort::receive(int timeout_ms, int64_t /*awaited_seq*/, const CommandSink& sink) {
+  sink_ = &sink;
+  int r = lcm_.handleTimeout(timeout_ms);
+  const int first = r;
+  while (r > 0) r = lcm_.handleTimeout(0);
+  sink_ = nullptr;
+  return first < 0 || r < 0 ? -1 : first > 0 ? 1 : 0;
+}
+
+namespace {
+
+// Decoded by hand so a malformed message is counted, not fatal.
+template <class Msg>
+bool decode_counted(const lcm::ReceiveBuffer* rbuf, Msg* m, PortCounters* c) {
+  ++c->received;
+  if (m->decode(rbuf->data, 0, static_cast<int>(rbuf->data_size)) >= 0) return true;
+  ++c->malformed;
+  ++c->rejected;
+  return false;
+}
+
+}  // namespace
+
+void LcmPort::take(bool ok, const rcs::VecN& u, int64_t state_seq) {
+  if (ok) (*sink_)(u, state_seq);
+  else ++c_.rejected;
+}
+
+void LcmPort::on_arm_command(const lcm::ReceiveBuffer* rbuf, const std::string&) {
+  rcs::arm_command_t c{};
+  if (!decode_counted(rbuf, &c, &c_)) return;
+  // all 7 torques finite: a NaN anywhere means a broken sender
+  const bool ok = c.num_joints == n_ &&
+                  (c.mode == rcs::arm_command_t::MODE_TORQUE || c.mode == rcs::arm_command_t::MODE_SAFE) &&
+                  inputs_valid(Eigen::Map<const Eigen::VectorXd>(c.tau_nm, std::size(c.tau_nm)), false);
+  take(ok, Eigen::Map<const Eigen::VectorXd>(c.tau_nm, n_), c.state_seq);
+}
+
+// Tendons only pull: a negative commanded tension is refused (counted, never
+// integrated), as is any non-finite one.
+void LcmPort::on_tendon_command(const lcm::ReceiveBuffer* rbuf, const std::string&) {
+  rcs::tendon_command_t c{};
+  if (!decode_counted(rbuf, &c, &c_)) return;
+  const bool ok = c.num_tendons == 2 &&
+                  (c.mode == rcs::tendon_command_t::MODE_TENSION || c.mode == rcs::tendon_command_t::MODE_SAFE) &&
+                  Eigen::Map<const Eigen::VectorXd>(c.tension_n, std::size(c.tension_n)).allFinite() &&
+                  inputs_valid(Eigen::Map<const Eigen::VectorXd>(c.tension_n, 2), true);
+  take(ok, Eigen::Map<const Eigen::VectorXd>(c.tension_n, 2), c.state_seq);
+}
+
+}  // namespace rcs_sim
