@@ -122,8 +122,8 @@ class CanPort : public Port {
     else ++c_.error_frames;
   }
 
-  // A NaN or out-of-range value is sent as the signal's invalid raw value:
-  // the firmware refuses the state and sends no answer.
+  // A non-finite q or qd goes out as the signal's invalid raw value: the
+  // firmware refuses the state and sends no answer.
   bool answerable(const StateSample& s) const override { return s.q.allFinite() && s.qd.allFinite(); }
 
   int receive(int timeout_ms, int64_t awaited_seq, const CommandSink& sink) override {

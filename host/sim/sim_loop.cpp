@@ -65,10 +65,9 @@ struct Exchange {
 };
 
 struct Run {
-  Run(const Options& o_, Plant& plant_, const VecN& q0, const VecN& qd0, lcm::LCM& lcm)
-      : o(o_), plant(plant_), m(make_sim_model(o_, plant_)), d(make_sim_data(m, q0, qd0)),
-        sensor(o_.sensor, m.n), inj(o_.faults, o_.period_us), tel(lcm, o_, plant_, sensor, inj, q0, qd0),
-        port(open_port(o_, plant_)) {}
+  Run(const Options& opt, Plant& p, const VecN& q0, const VecN& qd0, lcm::LCM& lcm)
+      : o(opt), plant(p), m(make_sim_model(opt, p)), d(make_sim_data(m, q0, qd0)), sensor(opt.sensor, m.n),
+        inj(opt.faults, opt.period_us), tel(lcm, opt, p, sensor, inj, q0, qd0), port(open_port(opt, p)) {}
   const Options& o;
   Plant& plant;
   const SimModel m;
@@ -166,16 +165,17 @@ void resend_awaited(Run& r) {
 
 // ---- the run
 
-void periodic(Run& r) {
+// The run's counts as of now, the port's included.
+const RunCounts& tally(Run& r) {
   r.counts.steps = r.d.k;
   r.counts.port = r.port->counters();
-  r.tel.periodic(t_us(r.m, r.d), r.counts);
+  return r.counts;
 }
 
+void periodic(Run& r) { r.tel.periodic(t_us(r.m, r.d), tally(r)); }
+
 int finish(Run& r, int code, const std::string& why) {
-  r.counts.steps = r.d.k;
-  r.counts.port = r.port->counters();
-  r.tel.publish_status(t_us(r.m, r.d), r.counts, true);
+  r.tel.publish_status(t_us(r.m, r.d), tally(r), true);
   if (!why.empty()) std::fprintf(stderr, "rcs-sim: %s\n", why.c_str());
   print_summary(r.o, code == kOk, r.counts, t_us(r.m, r.d), r.d.q, r.inj);
   return code;
@@ -208,13 +208,18 @@ bool await_answer(Run& r) {
   return true;
 }
 
+// Lockstep: the answer, if one came, is held over the next period.
+void hold_answer(Run& r) {
+  if (r.x.have_answer) r.d.u_hold = r.x.answer;
+}
+
 int run_lockstep(Run& r) {
   while (r.d.k < r.m.n_steps && !g_stop) {
     if (!await_answer(r))
       return finish(r, kStopped, "controller stopped answering (no ARM_COMMAND for state " +
                                      std::to_string(r.d.k) + " after 25 retries)");
     if (g_stop) break;
-    if (r.x.have_answer) r.d.u_hold = r.x.answer;
+    hold_answer(r);
     step_plant(r.m, r.plant, r.inj, &r.d);
     send_state(r);
     periodic(r);
@@ -233,6 +238,14 @@ void hold_newest(Run& r) {
   }
 }
 
+// Realtime: a deadline missed by a whole period is skipped (the plant keeps
+// moving; state k is not sent) and counted.
+bool overran(Run& r, int64_t deadline_ns, int64_t period_ns) {
+  if (now_ns() < deadline_ns + period_ns) return false;
+  ++r.counts.overruns;
+  return true;
+}
+
 int run_realtime(Run& r) {
   // The default 50 us timer slack of a normal thread would delay every tick.
   prctl(PR_SET_TIMERSLACK, 1UL, 0UL, 0UL, 0UL);
@@ -242,13 +255,10 @@ int run_realtime(Run& r) {
     hold_newest(r);
     step_plant(r.m, r.plant, r.inj, &r.d);
     const int64_t deadline = t0 + r.d.k * period_ns;
-    if (now_ns() >= deadline + period_ns) {  // missed by a whole period: skip to the next deadline
-      ++r.counts.overruns;                   // (the plant keeps moving; state k is not published)
-      periodic(r);
-      continue;
+    if (!overran(r, deadline, period_ns)) {
+      sleep_until_ns(deadline);
+      send_state(r);
     }
-    sleep_until_ns(deadline);
-    send_state(r);
     periodic(r);
   }
   return end_of_run(r);
