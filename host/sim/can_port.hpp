@@ -135,8 +135,7 @@ class CanPort : public Port {
         ++c_.rejected;
         return;
       }
-      // the state it answers: the newest seq <= the awaited one with those low bits
-      sink(u, awaited_seq - ((awaited_seq - echo) % echo_modulus_ + echo_modulus_) % echo_modulus_);
+      sink(u, seq_from_low_bits(awaited_seq, echo, echo_modulus_));
     });
     return 1;
   }

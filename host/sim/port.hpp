@@ -34,6 +34,12 @@ inline bool inputs_valid(const rcs::VecN& u, bool tendons) {
   return u.allFinite() && (!tendons || (u.array() >= 0).all());
 }
 
+// The seq that low bits name (a transport that carries seq mod modulus):
+// the newest seq at or before awaited_seq with those bits.
+inline int64_t seq_from_low_bits(int64_t awaited_seq, int64_t low_bits, int64_t modulus) {
+  return awaited_seq - ((awaited_seq - low_bits) % modulus + modulus) % modulus;
+}
+
 class Port {
  public:
   virtual ~Port() = default;
