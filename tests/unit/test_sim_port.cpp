@@ -60,16 +60,26 @@ void publish(lcm::LCM* lcm, const std::string& channel, const Msg& m) {
   ASSERT_EQ(lcm->publish(channel, &m), 0);
 }
 
-TEST(SimPort, LcmArmCommandsBadOnesCounted) {
+// The firmware's side: a second LCM on the same private URL.
+class LcmPortTest : public ::testing::Test {
+ protected:
+  void SetUp() override { ASSERT_TRUE(fw.good()); }
+  lcm::LCM fw{private_url()};
+};
+
+rcs::arm_command_t arm_command(int64_t state_seq, double tau_1, double tau_2) {
+  rcs::arm_command_t c{};
+  c.state_seq = state_seq;
+  c.num_joints = 2;
+  c.mode = rcs::arm_command_t::MODE_TORQUE;
+  c.tau_nm[0] = tau_1;
+  c.tau_nm[1] = tau_2;
+  return c;
+}
+
+TEST_F(LcmPortTest, ArmCommandsBadOnesCounted) {
   rcs_sim::LcmPort port(private_url(), 2, false);
-  lcm::LCM fw(private_url());
-  ASSERT_TRUE(fw.good());
-  rcs::arm_command_t good{};
-  good.state_seq = 41;
-  good.num_joints = 2;
-  good.mode = rcs::arm_command_t::MODE_TORQUE;
-  good.tau_nm[0] = 1.5;
-  good.tau_nm[1] = -0.25;
+  const rcs::arm_command_t good = arm_command(41, 1.5, -0.25);
   rcs::arm_command_t joints = good, mode = good, nan_unused = good, safe = good;
   joints.num_joints = 3;
   mode.mode = 7;
@@ -94,16 +104,13 @@ TEST(SimPort, LcmArmCommandsBadOnesCounted) {
   EXPECT_EQ(port.receive(0, 0, [&](const rcs::VecN&, int64_t) { none.seq.push_back(0); }), 0);  // nothing pending
 }
 
-TEST(SimPort, LcmTendonCommandsOnlyPull) {
+TEST_F(LcmPortTest, TendonCommandsOnlyPull) {
   rcs_sim::LcmPort port(private_url(), 2, true);
-  lcm::LCM fw(private_url());
-  ASSERT_TRUE(fw.good());
   rcs::tendon_command_t good{};
   good.state_seq = 7;
   good.num_tendons = 2;
   good.mode = rcs::tendon_command_t::MODE_TENSION;
-  good.tension_n[0] = 12.0;
-  good.tension_n[1] = 0.0;
+  good.tension_n[0] = 12.0;  // f_L; f_R = 0: slack is allowed, pushing is not
   rcs::tendon_command_t push = good, nan_unused = good, count = good;
   push.tension_n[1] = -0.5;
   nan_unused.tension_n[3] = NAN;
