@@ -1,7 +1,7 @@
 // The simulator's run (sim_loop.cpp): waits for the controller, then steps
 // the plant on the lockstep or realtime clock, exchanging states and commands
 // with the firmware through the port of --transport and publishing truth,
-// status and configuration on lcm, until --duration or a stop.
+// status and configuration on LCM, until --duration or a stop.
 #pragma once
 
 #include <lcm/lcm-cpp.hpp>
