@@ -87,6 +87,7 @@ def run_integration(build, k, paths=None, lanes=1):
     print(f"== integration (pytest, {len(groups)} lane{'s' if len(groups) > 1 else ''})", flush=True)
     env = dict(os.environ, RCS_BUILD=str(build), PYTHONDONTWRITEBYTECODE="1")
     procs = []
+    (build / "pytest-tmp").mkdir(parents=True, exist_ok=True)
     for i, group in enumerate(groups):
         # a base temp folder per lane: pytest prunes older numbered ones
         cmd = [sys.executable, "-m", "pytest", "-q", "-p", "no:cacheprovider", "--durations=15",

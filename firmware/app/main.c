@@ -114,14 +114,7 @@ static int open_transport(fw_app *a)
         return 4;
     }
     if (!a->over_can) return 0;
-    fw_can_cfg cc;
-    memset(&cc, 0, sizeof cc);
-    cc.robot = s->model.kind == FW_ROBOT_ARM2 ? FW_CAN_ROBOT_ARM2
-             : s->model.kind == FW_ROBOT_XJOINT ? FW_CAN_ROBOT_XJOINT : FW_CAN_ROBOT_PUMA560;
-    cc.variant = !strcmp(s->opt.can_variant, "fd") ? FW_CAN_FDBUS : FW_CAN_CLASSIC;
-    cc.n_joints = s->model.n;
-    cc.n_tendons = s->model.kind == FW_ROBOT_XJOINT ? 2 : 0;
-    cc.period_s = s->cfg.period_s;
+    const fw_can_cfg cc = fw_setup_can_config(s, !strcmp(s->opt.can_variant, "fd") ? FW_CAN_FDBUS : FW_CAN_CLASSIC);
     if (fw_can_port_open(s->opt.iface, &cc, &a->port, err, sizeof err)) {
         fprintf(stderr, "rcs-fw: %s\n", err);
         fw_lcm_close();

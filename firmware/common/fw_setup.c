@@ -343,3 +343,17 @@ int fw_setup_build(fw_setup *s, char *err, size_t errlen)
     limit_params(s);
     return 0;
 }
+
+fw_can_cfg fw_setup_can_config(const fw_setup *s, fw_can_variant variant)
+{
+    fw_can_cfg c;
+    memset(&c, 0, sizeof c);
+    c.robot = s->model.kind == FW_ROBOT_ARM2     ? FW_CAN_ROBOT_ARM2
+            : s->model.kind == FW_ROBOT_XJOINT ? FW_CAN_ROBOT_XJOINT
+                                               : FW_CAN_ROBOT_PUMA560;
+    c.variant = variant;
+    c.n_joints = s->model.n;
+    c.n_tendons = s->model.kind == FW_ROBOT_XJOINT ? 2 : 0;
+    c.period_s = s->cfg.period_s;
+    return c;
+}

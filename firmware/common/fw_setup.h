@@ -7,6 +7,7 @@
 
 #include <stddef.h>
 
+#include "fw_can.h"
 #include "fw_controller.h"
 #include "fw_model.h"
 #include "fw_options.h"
@@ -50,5 +51,7 @@ int fw_setup_option(fw_setup *s, const char *key, const char *val, char *err, si
 int fw_setup_build(fw_setup *s, char *err, size_t errlen);
 /* Appends name (name_JOINT for joint > 0) = v to the CTRL_CONFIG figures. */
 void fw_setup_param(fw_setup *s, const char *name, int joint, double v);
+/* The DBC frame set of the built configuration's robot (after fw_setup_build). */
+fw_can_cfg fw_setup_can_config(const fw_setup *s, fw_can_variant variant);
 
 #endif

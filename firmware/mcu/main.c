@@ -128,14 +128,7 @@ static __attribute__((noinline)) int boot(void)
     const char *robot = (const char *)g_msg + opt_len + 1;
     if (fw_robot_parse(g_s.opt.robot, robot, len - opt_len - 1, &g_s.model, err, sizeof err)) return fail_boot(err);
     if (fw_setup_build(&g_s, err, sizeof err)) return fail_boot(err);
-    const fw_model *m = &g_s.model;
-    memset(&g_can, 0, sizeof g_can);
-    g_can.robot = m->kind == FW_ROBOT_ARM2 ? FW_CAN_ROBOT_ARM2 : m->kind == FW_ROBOT_XJOINT ? FW_CAN_ROBOT_XJOINT
-                                                                                            : FW_CAN_ROBOT_PUMA560;
-    g_can.variant = FW_CAN_FDBUS;
-    g_can.n_joints = m->n;
-    g_can.n_tendons = m->kind == FW_ROBOT_XJOINT ? 2 : 0;
-    g_can.period_s = g_s.cfg.period_s;
+    g_can = fw_setup_can_config(&g_s, FW_CAN_FDBUS);
     if (fw_can_rx_init(&g_rx, &g_can)) return fail_boot("the robot has no CAN frame set");
     if (publish_params() || send_msg(FW_LINK_READY, NULL, 0)) return FW_MCU_EXIT_LINK;
     return 0;

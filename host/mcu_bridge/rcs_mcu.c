@@ -756,14 +756,7 @@ int main(int argc, char **argv)
         if (!strcmp(argv[i], "--help") || !strcmp(argv[i], "-h")) { usage(stdout); return 0; }
     if (parse_args(argc, argv, err, sizeof err)) return die(err);
     if (fw_robot_load(g_s.opt.robot, &g_s.model, err, sizeof err) || fw_setup_build(&g_s, err, sizeof err)) return die(err);
-    memset(&g_can, 0, sizeof g_can);
-    const fw_model *m = &g_s.model;
-    g_can.robot = m->kind == FW_ROBOT_ARM2 ? FW_CAN_ROBOT_ARM2 : m->kind == FW_ROBOT_XJOINT ? FW_CAN_ROBOT_XJOINT
-                                                                                            : FW_CAN_ROBOT_PUMA560;
-    g_can.variant = FW_CAN_FDBUS;
-    g_can.n_joints = m->n;
-    g_can.n_tendons = m->kind == FW_ROBOT_XJOINT ? 2 : 0;
-    g_can.period_s = g_s.cfg.period_s;
+    g_can = fw_setup_can_config(&g_s, FW_CAN_FDBUS);
     if (fw_can_rx_init(&g_state_rx, &g_can) || fw_can_rx_init(&g_cmd_rx, &g_can)) return die("the robot has no CAN frame set");
     signal(SIGPIPE, SIG_IGN);
     if (start_qemu(err, sizeof err)) { stop_qemu(); fprintf(stderr, "rcs-mcu: %s\n", err); return 4; }
@@ -771,7 +764,7 @@ int main(int argc, char **argv)
     const int pdiff = params_differ();
     if (adopt_image_config()) { stop_qemu(); return die("the image's configuration is rejected by the native core"); }
     const char *url = g_s.opt.lcm_url[0] ? g_s.opt.lcm_url : NULL;
-    if (fw_lcm_open(url, m->n, &g_port)) {
+    if (fw_lcm_open(url, g_s.model.n, &g_port)) {
         stop_qemu();
         fprintf(stderr, "rcs-mcu: cannot open LCM (%s)\n", url ? url : "default URL");
         return 4;
