@@ -13,8 +13,11 @@ namespace rcs_sim {
 LcmPort::LcmPort(const std::string& url, int n, bool tendons) : lcm_(url), n_(n) {
   if (!lcm_.good()) throw std::runtime_error("cannot open LCM for the port (url '" + url + "')");
   state_.num_joints = n;
-  if (tendons) lcm_.subscribe("TENDON_COMMAND", &LcmPort::on_tendon_command, this);
-  else lcm_.subscribe("ARM_COMMAND", &LcmPort::on_arm_command, this);
+  // LCM's C subscription: the C++ member-function one (lcm-cpp-impl.hpp,
+  // LCM 1.3.1) is reported by UBSan as a member access through an invalid
+  // vptr on every message; a plain trampoline with `this` is not.
+  if (tendons) lcm_subscribe(lcm_.getUnderlyingLCM(), "TENDON_COMMAND", &LcmPort::on_tendon_command, this);
+  else lcm_subscribe(lcm_.getUnderlyingLCM(), "ARM_COMMAND", &LcmPort::on_arm_command, this);
 }
 
 void LcmPort::send_state(const StateSample& s) {
@@ -43,7 +46,7 @@ namespace {
 
 // Decoded by hand so a malformed message is counted, not fatal.
 template <class Msg>
-bool decode_counted(const lcm::ReceiveBuffer* rbuf, Msg* m, PortCounters* c) {
+bool decode_counted(const lcm_recv_buf_t* rbuf, Msg* m, PortCounters* c) {
   ++c->received;
   if (m->decode(rbuf->data, 0, static_cast<int>(rbuf->data_size)) >= 0) return true;
   ++c->malformed;
@@ -58,7 +61,11 @@ void LcmPort::take(bool ok, const rcs::VecN& u, int64_t state_seq) {
   else ++c_.rejected;
 }
 
-void LcmPort::on_arm_command(const lcm::ReceiveBuffer* rbuf, const std::string&) {
+void LcmPort::on_arm_command(const lcm_recv_buf_t* rbuf, const char*, void* self) {
+  static_cast<LcmPort*>(self)->take_arm_command(rbuf);
+}
+
+void LcmPort::take_arm_command(const lcm_recv_buf_t* rbuf) {
   rcs::arm_command_t c{};
   if (!decode_counted(rbuf, &c, &c_)) return;
   // all 7 torques finite: a NaN anywhere means a broken sender
@@ -70,7 +77,11 @@ void LcmPort::on_arm_command(const lcm::ReceiveBuffer* rbuf, const std::string&)
 
 // Tendons only pull: a negative commanded tension is refused (counted, never
 // integrated), as is any non-finite one.
-void LcmPort::on_tendon_command(const lcm::ReceiveBuffer* rbuf, const std::string&) {
+void LcmPort::on_tendon_command(const lcm_recv_buf_t* rbuf, const char*, void* self) {
+  static_cast<LcmPort*>(self)->take_tendon_command(rbuf);
+}
+
+void LcmPort::take_tendon_command(const lcm_recv_buf_t* rbuf) {
   rcs::tendon_command_t c{};
   if (!decode_counted(rbuf, &c, &c_)) return;
   const bool ok = c.num_tendons == 2 &&

@@ -25,8 +25,10 @@ class LcmPort : public Port {
   int receive(int timeout_ms, int64_t awaited_seq, const CommandSink& sink) override;
 
  private:
-  void on_arm_command(const lcm::ReceiveBuffer* rbuf, const std::string& channel);
-  void on_tendon_command(const lcm::ReceiveBuffer* rbuf, const std::string& channel);
+  static void on_arm_command(const lcm_recv_buf_t* rbuf, const char* channel, void* self);
+  static void on_tendon_command(const lcm_recv_buf_t* rbuf, const char* channel, void* self);
+  void take_arm_command(const lcm_recv_buf_t* rbuf);
+  void take_tendon_command(const lcm_recv_buf_t* rbuf);
   void take(bool ok, const rcs::VecN& u, int64_t state_seq);  // to the sink, or rejected
 
   mutable lcm::LCM lcm_;
