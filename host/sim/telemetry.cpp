@@ -13,11 +13,11 @@ Telemetry::Telemetry(lcm::LCM& lcm, const Options& o, const Plant& plant, const 
   truth_.num_joints = plant.n();
   status_.clock_mode = o.realtime ? "realtime" : "lockstep";
   build_config(o, sensor, q0, qd0);
-  ctrl_config_ = lcm_.subscribe("CTRL_CONFIG", &Telemetry::on_ctrl_config, this);
+  ctrl_config_ = lcm_subscribe(lcm_.getUnderlyingLCM(), "CTRL_CONFIG", &Telemetry::on_ctrl_config, this);
 }
 
 void Telemetry::stop_listening() {
-  if (ctrl_config_) lcm_.unsubscribe(ctrl_config_);
+  if (ctrl_config_) lcm_unsubscribe(lcm_.getUnderlyingLCM(), ctrl_config_);
   ctrl_config_ = nullptr;
 }
 

@@ -51,14 +51,16 @@ class Telemetry {
   void periodic(int64_t t_us, const RunCounts& c);
 
  private:
-  void on_ctrl_config(const lcm::ReceiveBuffer*, const std::string&) { ready_ = true; }
+  static void on_ctrl_config(const lcm_recv_buf_t*, const char*, void* self) {
+    static_cast<Telemetry*>(self)->ready_ = true;
+  }
   void build_config(const Options& o, const SensorModel& sensor, const rcs::VecN& q0, const rcs::VecN& qd0);
   void publish_faults(int64_t t_us, const RunCounts& c, bool done);
 
   lcm::LCM& lcm_;
   const Plant& plant_;
   const FaultInjector& inj_;
-  lcm::Subscription* ctrl_config_ = nullptr;
+  lcm_subscription_t* ctrl_config_ = nullptr;  // the C API, as in lcm_port.cpp
   bool ready_ = false;
   int64_t status_seq_ = 0, next_status_us_ = 0, next_config_us_ = 1000000;
   rcs::arm_state_t truth_{};
