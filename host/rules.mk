@@ -6,9 +6,12 @@ HOST_SIM      := $(BIN)/rcs-sim
 HOST_SIM_OBJS := $(patsubst host/sim/%.cpp,$(OBJ)/host/sim/%.o,$(wildcard host/sim/*.cpp))
 HOST_INC      := -Ihost/include
 
-$(OBJ)/host/src/%.o: host/src/%.cpp
+# -fPIC: the rcs Python extension (host/python) links this same library
+# rather than compiling host/src a second time (this file is a prerequisite:
+# objects of an older build without the flag are rebuilt).
+$(OBJ)/host/src/%.o: host/src/%.cpp host/rules.mk
 	@mkdir -p $(dir $@)
-	$(CXX) $(CXXFLAGS) $(HOST_INC) -c $< -o $@
+	$(CXX) $(CXXFLAGS) -fPIC $(HOST_INC) -c $< -o $@
 
 # Includes generated LCM headers: they must exist before the first compile
 # (order-only); later changes are tracked by the -MMD dependency files.

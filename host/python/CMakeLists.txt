@@ -24,12 +24,23 @@ if(NOT Eigen3_FOUND)
   set_target_properties(Eigen3::Eigen PROPERTIES INTERFACE_INCLUDE_DIRECTORIES "${EIGEN3_INCLUDE_DIR}")
 endif()
 
-# Only the sources the bindings reach (not the CAN DBC reader).
-set(RCS_HOST_SOURCES robot_file serial_link spatial kinematics dynamics trajectory arm2 tendon)
-list(TRANSFORM RCS_HOST_SOURCES PREPEND "${RCS_REPO}/host/src/")
-list(TRANSFORM RCS_HOST_SOURCES APPEND ".cpp")
-
-nanobind_add_module(_core NB_STATIC src/core.cpp ${RCS_HOST_SOURCES})
+# The host library: the repository build's librcs_host.a (compiled -fPIC,
+# host/rules.mk) when RCS_HOST_LIB names it (make py), otherwise the sources
+# the bindings reach (not the CAN DBC reader) compiled here (a plain
+# `pip install ./host/python`).
+set(RCS_HOST_LIB "" CACHE FILEPATH "a position-independent librcs_host.a to link instead of compiling host/src")
+if(RCS_HOST_LIB)
+  if(NOT EXISTS "${RCS_HOST_LIB}")
+    message(FATAL_ERROR "RCS_HOST_LIB=${RCS_HOST_LIB}: no such file (run make in the repository first)")
+  endif()
+  nanobind_add_module(_core NB_STATIC src/core.cpp)
+  target_link_libraries(_core PRIVATE "${RCS_HOST_LIB}")
+else()
+  set(RCS_HOST_SOURCES robot_file serial_link spatial kinematics dynamics trajectory arm2 tendon)
+  list(TRANSFORM RCS_HOST_SOURCES PREPEND "${RCS_REPO}/host/src/")
+  list(TRANSFORM RCS_HOST_SOURCES APPEND ".cpp")
+  nanobind_add_module(_core NB_STATIC src/core.cpp ${RCS_HOST_SOURCES})
+endif()
 target_include_directories(_core PRIVATE "${RCS_REPO}/host/include")
 target_link_libraries(_core PRIVATE Eigen3::Eigen)
 target_compile_options(_core PRIVATE -Wno-maybe-uninitialized)

@@ -2,7 +2,7 @@
 # installed into the venv build/venv (the one `make bench` fills with the
 # peers, host/bench/bench.mk). Cheap to repeat: the build deps are pinned in
 # host/python/requirements.txt and installed once (no build isolation), the
-# CMake build folder stays in build/python/cmake and compiles through ccache
+# extension links the build's own librcs_host.a, the CMake build folder stays in build/python/cmake and compiles through ccache
 # when it is installed, and the wheel is rebuilt only when its sources change.
 PY_DIR     := $(BUILD)/python
 PY_VENV    := $(BUILD)/venv
@@ -23,10 +23,10 @@ $(PY_REQ_STAMP): $(PY_REQ)
 	  { echo "py: 'pip install -r $(PY_REQ)' failed:"; tail -n 5 $(PY_DIR)/venv.log; exit 1; }
 	@touch $@
 
-$(PY_STAMP): $(PY_REQ_STAMP) $(PY_SOURCES)
+$(PY_STAMP): $(PY_REQ_STAMP) $(PY_SOURCES) $(HOST_LIB)
 	@echo "py: building the rcs wheel (host/python) into $(PY_DIR)/dist; log $(PY_DIR)/wheel.log"
 	@rm -f $@ $(PY_DIR)/dist/rcs-*.whl; \
-	if ! CMAKE_ARGS="$(PY_CCACHE)" CMAKE_BUILD_PARALLEL_LEVEL=$(JOBS) $(PY_VENV)/bin/pip wheel --disable-pip-version-check \
+	if ! CMAKE_ARGS="$(PY_CCACHE) -DRCS_HOST_LIB=$(abspath $(HOST_LIB))" CMAKE_BUILD_PARALLEL_LEVEL=$(JOBS) $(PY_VENV)/bin/pip wheel --disable-pip-version-check \
 	    --no-build-isolation --no-deps -w $(PY_DIR)/dist --config-settings=build-dir=$(abspath $(PY_DIR))/cmake \
 	    ./host/python > $(PY_DIR)/wheel.log 2>&1; then \
 	  echo "py: building the wheel failed:"; grep -m 5 -E "error|Error" $(PY_DIR)/wheel.log; exit 1; fi
