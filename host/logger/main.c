@@ -17,8 +17,16 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <time.h>
 
 static volatile sig_atomic_t g_stop;
+
+static int64_t now_us(void)
+{
+    struct timespec ts;
+    clock_gettime(CLOCK_MONOTONIC, &ts);
+    return (int64_t)ts.tv_sec * 1000000 + ts.tv_nsec / 1000;
+}
 static void on_signal(int sig) { (void)sig; g_stop = 1; }
 
 static lcm_eventlog_t *g_log;
@@ -111,17 +119,29 @@ int main(int argc, char **argv)
     sa.sa_handler = on_signal;
     sigaction(SIGINT, &sa, NULL);
     sigaction(SIGTERM, &sa, NULL);
-    int64_t last_flush = 0;
+    /* Woken by the first message, it takes everything queued behind it, then
+     * sleeps a little so that the next wake finds a batch: one wake and one
+     * flush per batch rather than per message (on a lockstep run under TCG,
+     * where a wake costs most, this halves the logger's share of a tick).
+     * The queue holds what arrives meanwhile; files grow every 20 ms. */
+    int64_t flushed = 0, last_flush_us = 0;
     while (!g_stop) {
-        const int r = lcm_handle_timeout(lcm, 50);
+        int r = lcm_handle_timeout(lcm, 50);
+        for (int n = 0; r > 0 && n < 100000; ++n)
+            r = lcm_handle_timeout(lcm, 0);
         if (r < 0) {
-            fprintf(stderr, "rcs-logger: lcm_handle failed\n");
+            if (!g_stop)   /* not the select() a stop signal interrupted */
+                fprintf(stderr, "rcs-logger: lcm_handle failed\n");
             break;
         }
-        if (g_events - last_flush > 0) {   /* readers (and tests) see the file grow */
+        const int64_t now = now_us();
+        if (g_events > flushed && now - last_flush_us >= 20000) {
             fflush(g_log->f);
-            last_flush = g_events;
+            flushed = g_events;
+            last_flush_us = now;
         }
+        const struct timespec nap = {0, 2000000};
+        nanosleep(&nap, NULL);
     }
     /* Drain what the receive thread already queued. */
     while (lcm_handle_timeout(lcm, 0) > 0) {
