@@ -310,6 +310,21 @@ def check_log_complete(cell, ctx=""):
             assert cell["num_state_msgs"] == g["ARM_TRUTH"]["count"], ctx
 
 
+def disturbed_realtime_miss(cell, ref):
+    """True for a real-time cell that misses its stated outcome while rcs-fw or
+    rcs-sim counted overruns: the machine, not the fault, set the timing."""
+    if cell["clock"] != "realtime":
+        return False
+    m = re.search(r"overruns (\d+)", cell["fw_stderr"] or "")
+    if not ((m and int(m.group(1)) > 0) or (cell["sim_overruns"] or 0) > 0):
+        return False
+    try:
+        judge(dict(cell, _ref=ref), ref)
+        return False
+    except AssertionError:
+        return True
+
+
 def judge(cell, ref):
     """The cell's stated outcome."""
     exp = spec(cell["robot"], cell["fault"], cell["transport"])

@@ -40,6 +40,11 @@ def clean(build, tmp_path_factory):
 def test_fault_cell_lcm(build, tmp_path, clean, robot, fault):
     ref = clean(robot)
     cell = fc.run_cell(build, tmp_path, robot, fault)
+    if fc.disturbed_realtime_miss(cell, ref):
+        # a real-time cell that missed its outcome while its own counters show
+        # the machine stalled it (overruns): measured again once, not judged
+        (tmp_path / "again").mkdir()
+        cell = fc.run_cell(build, tmp_path / "again", robot, fault)
     fc.check_run(cell)                     # no crash, log complete
     cell["_build"], cell["_ref"] = build, ref
     fc.judge(cell, ref)                    # the cell's stated outcome

@@ -83,9 +83,11 @@ def test_60s_realtime_run_loses_no_message(run60):
     assert st.states_received <= len(sensed) and len(sensed) - st.states_received <= 0.005 * len(sensed), \
         (st.states_received, len(sensed))
     # answers: states the firmware superseded, ticks it bridged
+    # (a state taken in after the last tick, the firmware stopping first, is
+    # received but neither answered nor a gap: at most one)
     for ch in ("ARM_COMMAND", "ARM_SETPOINT"):
-        assert g[ch]["missing"] == st.states_received - st.fresh_ticks, (ch, g[ch], st.states_received,
-                                                                         st.fresh_ticks)
+        superseded = st.states_received - st.fresh_ticks
+        assert superseded - 1 <= g[ch]["missing"] <= superseded, (ch, g[ch], st.states_received, st.fresh_ticks)
         assert g[ch]["duplicates"] == st.bridged_ticks, (ch, g[ch], st.bridged_ticks)
     print(f"60 s realtime: {len(truth)} ticks logged, {skipped} skipped by rcs-sim overruns, "
           f"{st.states_received - st.fresh_ticks} states superseded and {st.bridged_ticks} ticks bridged "
