@@ -80,3 +80,16 @@ $(HOST_RUN): host/rules.mk
 	@chmod +x $@
 
 ALL_TARGETS += $(HOST_RUN)
+
+# rcs-campaign: a campaign spec (host/scenarios/campaigns) run case by case on
+# Dask (host/tools/rcs_campaign.py, docs/campaign.md) by the venv's Python,
+# which has distributed (host/python/requirements.txt, `make py`).
+HOST_CAMPAIGN := $(BIN)/rcs-campaign
+
+$(HOST_CAMPAIGN): host/rules.mk
+	@mkdir -p $(dir $@)
+	@printf '#!/bin/sh\n[ -x %s ] || { echo "rcs-campaign: %s is missing: run make py" >&2; exit 2; }\nexec %s %s --build %s "$$@"\n' \
+	  '$(abspath $(PY_VPY))' '$(abspath $(PY_VPY))' '$(abspath $(PY_VPY))' '$(abspath host/tools/rcs_campaign.py)' '$(abspath $(BUILD))' > $@
+	@chmod +x $@
+
+ALL_TARGETS += $(HOST_CAMPAIGN)
