@@ -355,21 +355,27 @@ def _die_with_parent():
         pass
 
 
-def run_case(case, cmd, out, timeout_s, metrics, keep_logs):
-    """One case: its rcs-run command, run with a timeout; the row of the table.
-    Self-contained (stdlib only): Dask ships it to workers by value."""
+def case_row(case, scenario_file, transport):
+    """The columns of a case's row that say how to run it again."""
+    return {"id": case["id"], "index": case["index"], "scenario": case["scenario"], "scenario_file": str(scenario_file),
+            "overrides": json.dumps(case["overrides"], sort_keys=True), "seed": case["seed"], "transport": transport,
+            "status": None, "rc": None, "error": "", "wall_s": None, "host": None}
+
+
+def run_case(row, cmd, out, timeout_s, metrics, keep_logs):
+    """One case (its row's first columns, case_row): its rcs-run command, run
+    with a timeout; the complete row. Self-contained (stdlib only): Dask ships
+    it to the workers by value."""
     import json as _json
     import os as _os
     import signal as _signal
     import subprocess as _sp
     import time as _time
     from pathlib import Path as _Path
-    folder = _Path(out) / "cases" / case["id"]
+    folder = _Path(out) / "cases" / row["id"]
     folder.mkdir(parents=True, exist_ok=True)
     full = list(cmd) + ["--out", str(folder)]
-    row = {"id": case["id"], "index": case["index"], "scenario": case["scenario"],
-           "overrides": _json.dumps(case["overrides"], sort_keys=True), "seed": case["seed"],
-           "status": None, "rc": None, "error": "", "wall_s": None, "host": _os.uname().nodename}
+    row = dict(row, host=_os.uname().nodename)
     t0 = _time.monotonic()
     try:
         p = _sp.Popen(full, stdout=_sp.PIPE, stderr=_sp.PIPE, text=True, preexec_fn=_die_with_parent)
@@ -396,7 +402,7 @@ def run_case(case, cmd, out, timeout_s, metrics, keep_logs):
     row["rc"] = p.returncode
     (folder / "stdout.txt").write_text(stdout)
     (folder / "stderr.txt").write_text(stderr)
-    row["status"] = {0: "ok", 3: "fault", 2: "bad_input"}.get(p.returncode, "failed")
+    row["status"] = RUN_STATUS.get(p.returncode, "failed")
     if row["status"] in ("failed", "bad_input"):
         lines = [ln for ln in stderr.strip().splitlines() if ln.strip()]
         row["error"] = (lines[-1] if lines else f"exit {p.returncode}")[:500]
@@ -526,25 +532,23 @@ def start_client(opts):
     return Client(cluster), cluster
 
 
-def run_all(todo, cmd_of, out, timeout_s, metrics, opts, rows, cases, journal, spec):
+def run_all(todo, cmd_of, row_of, out, timeout_s, opts, rows, cases, journal, spec):
     """Every case of todo on the cluster; each row appended to the journal as it
     completes, the table rewritten every few seconds and at the end."""
     from distributed import as_completed
     client, cluster = start_client(opts)
     counts = {}
     try:
-        futures = [client.submit(run_case, c, cmd_of(c), str(out), timeout_s, spec["metrics"], opts.keep_logs,
-                                 key=f"case-{c['id']}-{time.time_ns()}", pure=False) for c in todo]
+        futures = {client.submit(run_case, row_of(c), cmd_of(c), str(out), timeout_s, spec["metrics"],
+                                 opts.keep_logs, key=f"case-{c['id']}-{time.time_ns()}", pure=False): c for c in todo}
         last_write = time.monotonic()
         with journal.open("a") as jf:
             for i, fut in enumerate(as_completed(futures), 1):
                 try:
                     row = fut.result()
                 except Exception as e:     # noqa: BLE001 (a worker lost: the case is recorded)
-                    case = next(c for c in todo if fut.key.startswith(f"case-{c['id']}-"))
-                    row = {"id": case["id"], "index": case["index"], "scenario": case["scenario"],
-                           "overrides": json.dumps(case["overrides"], sort_keys=True), "seed": case["seed"],
-                           "status": "failed", "error": f"the worker failed: {type(e).__name__}: {e}"[:500]}
+                    row = dict(row_of(futures[fut]), status="failed",
+                               error=f"the worker failed: {type(e).__name__}: {e}"[:500])
                 rows[row["id"]] = row
                 jf.write(json.dumps(row) + "\n")
                 jf.flush()
@@ -602,12 +606,15 @@ def main(argv=None):
     def cmd_of(case):
         return runner + [str(scn)] + set_args(case["overrides"]) + extra
 
+    def row_of(case):
+        return case_row(case, scn, transport)
+
     signal.signal(signal.SIGINT, signal.default_int_handler)
     signal.signal(signal.SIGTERM, _interrupt)
     status = EXIT_OK
     try:
         if todo:
-            run_all(todo, cmd_of, out, timeout_s, spec["metrics"], opts, rows, cases, journal, spec)
+            run_all(todo, cmd_of, row_of, out, timeout_s, opts, rows, cases, journal, spec)
     except KeyboardInterrupt:
         print("rcs-campaign: interrupted; the completed cases are in the table, a rerun runs the rest",
               file=sys.stderr)

@@ -28,12 +28,13 @@ VENV_BIN = BUILD / "venv/bin"
 
 # A stand-in for rcs-run: `fake.py CALLS SCENARIO --set K=V .. --out DIR ..`.
 # firmware.fake = ok | fail | hang, firmware.sleep_s = S; it appends the case
-# folder's name to CALLS and writes summary.json with m = 2 * plant.payload_mass.
+# folder's name to CALLS and writes summary.json with m = 2 * plant.payload_mass
+# and the transport it was given; its --help offers a batch transport.
 FAKE = r'''
 import json, os, sys, time
 from pathlib import Path
 if "--help" in sys.argv:
-    print("  --transport lcm|can          state and commands over LCM or SocketCAN")
+    print("  --transport lcm|can|batch    state and commands over LCM, SocketCAN or in one process")
     sys.exit(0)
 calls, args = sys.argv[1], sys.argv[2:]
 sets = dict(a.split("=", 1) for a in (args[i + 1] for i, x in enumerate(args) if x == "--set"))
@@ -49,7 +50,8 @@ if mode == "fail":
 if mode == "hang":
     time.sleep(600)
 m = 2 * float(sets.get("plant.payload_mass", 0))
-(out / "summary.json").write_text(json.dumps({"analysis": {"m": m, "v": [1.5, 2.5]}}))
+transport = args[args.index("--transport") + 1]
+(out / "summary.json").write_text(json.dumps({"analysis": {"m": m, "v": [1.5, 2.5], "given_transport": transport}}))
 '''
 
 
@@ -192,7 +194,7 @@ def test_failed_and_hung_cases_recorded(tmp_path, fake):
     runner, calls = fake
     spec = write_spec(tmp_path, '''
 scenario = "arm2_pi_sat"
-metrics = ["m", "v"]
+metrics = ["m", "v", "given_transport"]
 timeout_s = 3
 [grid]
 "firmware.fake" = ["ok", "fail", "hang"]
@@ -204,6 +206,8 @@ timeout_s = 3
     rows = {json.loads(row["overrides"])["firmware.fake"]: row for row in read_csv(out / "campaign.csv").values()}
     assert set(rows) == {"ok", "fail", "hang"}
     assert rows["ok"]["status"] == "ok" and float(rows["ok"]["m"]) == 0.5 and float(rows["ok"]["v.1"]) == 2.5
+    assert rows["ok"]["given_transport"] == "batch"           # the default where the runner offers it
+    assert all(row["transport"] == "batch" and row["scenario_file"].endswith("arm2_pi_sat.toml") for row in rows.values())
     assert rows["fail"]["status"] == "failed" and rows["fail"]["rc"] == "4"
     assert rows["fail"]["error"] == "fake: the plant went unstable at t = 0.1 s"
     assert rows["hang"]["status"] == "timeout" and "timeout of 3 s" in rows["hang"]["error"]
