@@ -142,6 +142,9 @@ def read_spec(path):
     for key in ("scenario", "metrics"):
         if key not in spec:
             raise BadSpec(f"{path}: {key}: missing ({SPEC_KEYS[key][1]})")
+    for key, val in spec.get("plot", {}).items():
+        if key not in ("x", "y") or not isinstance(val, str):
+            raise BadSpec(f"{path}: plot.{key}: expected x = \"section.key\" and/or y = \"metric\"")
     if "grid" not in spec and "random" not in spec:
         raise BadSpec(f"{path}: give a [grid] or a [random] table (or both)")
     return spec
@@ -460,6 +463,11 @@ def write_table(out, rows, cases):
     import pandas as pd
     order = {c["id"]: c["index"] for c in cases}
     df = pd.DataFrame(sorted(rows.values(), key=lambda r: (order.get(r["id"], 1 << 30), r["id"])))
+    missing = lambda v: v is None or (isinstance(v, float) and math.isnan(v))  # noqa: E731
+    for col in df.columns:             # a metric of mixed types (a number here, a word there): its text
+        kinds = {type(v) for v in df[col] if not missing(v)}
+        if len(kinds - {int, float}) and len(kinds) > 1:
+            df[col] = [None if missing(v) else str(v) for v in df[col]]
     tmp = out / "campaign.parquet.tmp"
     df.to_parquet(tmp, index=False)
     tmp.replace(out / "campaign.parquet")
@@ -625,7 +633,10 @@ def main(argv=None):
     if rows:
         df = write_table(out, rows, cases)
         if not opts.no_plot and status == EXIT_OK:
-            write_plot(out, df, spec, cases)
+            try:
+                write_plot(out, df, spec, cases)
+            except Exception as e:     # noqa: BLE001 (the table is written; the plot is a view of it)
+                print(f"rcs-campaign: note: no campaign.png: {type(e).__name__}: {e}", file=sys.stderr)
     if status != EXIT_OK:
         return status
     bad = sum(1 for c in cases if rows.get(c["id"], {}).get("status") in ("failed", "timeout", "bad_input"))

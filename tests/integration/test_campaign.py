@@ -168,6 +168,7 @@ MALFORMED = [
     ('scenario = "arm2_pi_sat"\nmetrics = ["rms_e"]\n[grid]\n"gains.K" = [1, 2]\n', "unknown section gains"),
     ('scenario = "arm2_pi_sat"\nmetrics = ["rms_e"]\ntimeout_s = -1\n[grid]\n"firmware.K" = [1]\n', "timeout_s: expected"),
     ('scenario = "arm2_pi_sat"\nmetrics = ["rms_e"]\n[grid\n', "spec.toml"),
+    ('scenario = "arm2_pi_sat"\nmetrics = ["rms_e"]\nplot = { z = "K" }\n[grid]\n"firmware.K" = [1]\n', "plot.z: expected"),
 ]
 
 
