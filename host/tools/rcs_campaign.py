@@ -13,7 +13,7 @@ cases.jsonl (the rows as they complete), campaign.png and cases/ID/ (each
 run's summary and stderr). A rerun skips the cases already in the table.
 
 Exit status: 0 every case has its row (failed and timed-out cases included:
-see the status column), 2 bad input (spec, option; nothing was started),
+see the status column; with --limit, the cases run have theirs), 2 bad input (spec, option; nothing was started),
 4 the Dask cluster failed, 130 interrupted (the completed rows are kept)."""
 import argparse
 import hashlib
@@ -640,8 +640,10 @@ def main(argv=None):
     if status != EXIT_OK:
         return status
     bad = sum(1 for c in cases if rows.get(c["id"], {}).get("status") in ("failed", "timeout", "bad_input"))
-    print(f"rcs-campaign: {len(cases)} cases in {out / 'campaign.parquet'} and campaign.csv"
-          f"{'' if opts.no_plot else ', campaign.png'}; {bad} failed or timed out", file=sys.stderr)
+    left = sum(1 for c in cases if c["id"] not in rows)
+    print(f"rcs-campaign: {len(cases) - left} of {len(cases)} cases in {out / 'campaign.parquet'} and campaign.csv"
+          f"{'' if opts.no_plot else ', campaign.png'}; {bad} failed or timed out"
+          f"{f'; {left} left (--limit): a rerun runs them' if left else ''}", file=sys.stderr)
     return EXIT_OK
 
 
