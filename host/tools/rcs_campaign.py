@@ -9,12 +9,14 @@ hash of its scenario, overrides and seed) and runs as `rcs-run SCENARIO --set
 KEY=VALUE ...` on a worker: a LocalCluster over this machine's cores, or the
 cluster of --scheduler. The output folder gets campaign.parquet and
 campaign.csv (one row per case: id, overrides, seed, status, error, metrics),
-cases.jsonl (the rows as they complete), campaign.png and cases/ID/ (each
-run's summary and stderr). A rerun skips the cases already in the table.
+cases.jsonl (the rows as they complete), campaign.png, campaign.json (the
+spec's text, the commit, the runner) and cases/ID/ (each run's summary and
+stderr). A rerun skips the cases already in the table.
 
 Exit status: 0 every case has its row (failed and timed-out cases included:
-see the status column; with --limit, the cases run have theirs), 2 bad input (spec, option; nothing was started),
-4 the Dask cluster failed, 130 interrupted (the completed rows are kept)."""
+see the status column; with --limit, every case that ran), 2 bad input
+(spec, option; nothing was started), 4 the Dask cluster failed, 130
+interrupted (the completed rows are kept)."""
 import argparse
 import hashlib
 import itertools
@@ -575,6 +577,20 @@ def run_all(todo, cmd_of, row_of, out, timeout_s, opts, rows, cases, journal, sp
     return counts
 
 
+def write_meta(out, path, runner, transport, timeout_s):
+    """campaign.json: what the rows do not say (the spec's text, the checkout's
+    commit, the runner), from the latest start."""
+    try:
+        rev = subprocess.run(["git", "-C", str(ROOT), "describe", "--always", "--dirty"], capture_output=True,
+                             text=True, timeout=20).stdout.strip() or None
+    except (OSError, subprocess.TimeoutExpired):
+        rev = None
+    meta = {"spec": str(path), "spec_text": path.read_text(), "commit": rev, "runner": runner,
+            "transport": transport, "timeout_s": timeout_s,
+            "started": time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime())}
+    (out / "campaign.json").write_text(json.dumps(meta, indent=1) + "\n")
+
+
 def _interrupt(signum, frame):
     raise KeyboardInterrupt
 
@@ -606,6 +622,7 @@ def main(argv=None):
     where = opts.scheduler or f"a LocalCluster of {opts.workers} workers"
     print(f"rcs-campaign: {path.name}: {len(cases)} cases of {scn.name} over {transport}, {len(cases) - len(todo)} "
           f"already in the table, {len(todo)} to run on {where}; output in {out}", file=sys.stderr, flush=True)
+    write_meta(out, path, runner, transport, timeout_s)
     journal = out / "cases.jsonl"
     if opts.retry_failed:          # the journal keeps one row per case: the retried ones go
         journal.write_text("".join(json.dumps(r) + "\n" for i, r in rows.items() if i in done))
