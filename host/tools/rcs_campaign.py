@@ -61,8 +61,10 @@ OPTIONS = [
 SPEC_KEYS = {
     "scenario": (lambda v: isinstance(v, str), "a scenario name or .toml path"),
     "set": (lambda v: isinstance(v, dict), "a table of fixed overrides {\"section.key\" = value}"),
-    "grid": (lambda v: isinstance(v, dict), "a table {\"section.key\" = [values] or {linspace|logspace = [lo, hi, n]}}"),
-    "random": (lambda v: isinstance(v, dict), "a table with n, seed and {\"section.key\" = {uniform|loguniform|normal = [a, b]}}"),
+    "grid": (lambda v: isinstance(v, dict),
+             "a table {\"section.key\" = [values] or {linspace|logspace = [lo, hi, n]}}"),
+    "random": (lambda v: isinstance(v, dict),
+               "a table with n, seed and {\"section.key\" = {uniform|loguniform|normal = [a, b]}}"),
     "metrics": (lambda v: isinstance(v, list) and v and all(isinstance(m, str) for m in v),
                 "a list of analysis keys (rcs-run's summary.json)"),
     "timeout_s": (lambda v: _number(v) and v > 0, "a number > 0"),
@@ -86,7 +88,8 @@ def _number(v):
 # ---------------------------------------------------------------- options
 
 def usage_parser():
-    ap = argparse.ArgumentParser(prog="rcs-campaign", add_help=True, formatter_class=argparse.RawDescriptionHelpFormatter,
+    ap = argparse.ArgumentParser(prog="rcs-campaign", add_help=True,
+                                 formatter_class=argparse.RawDescriptionHelpFormatter,
                                  description=__doc__.split("\n\n", 1)[0],
                                  epilog=__doc__.split("\n\n", 1)[1])
     ap.add_argument("spec", metavar="SPEC", help="a name of host/scenarios/campaigns/ or a .toml file")

@@ -138,7 +138,8 @@ seed = {seed}
     noise = np.array([c["overrides"]["plant.q_noise_rad"] for c in a])
     assert mass.min() >= 0 and mass.max() <= 2.5 and abs(mass.mean() - 1.25) < 4 * 2.5 / math.sqrt(12 * 200)
     assert scale.shape == (200, 6) and scale.min() >= 0.7 and scale.max() <= 1.3
-    assert abs(np.log(scale).mean() - math.log(0.7 * 1.3) / 2) < 4 * (math.log(1.3) - math.log(0.7)) / math.sqrt(12 * 1200)
+    spread = math.log(1.3) - math.log(0.7)
+    assert abs(np.log(scale).mean() - math.log(0.7 * 1.3) / 2) < 4 * spread / math.sqrt(12 * 1200)
     assert len(np.unique(scale)) == scale.size                # per joint, independent
     assert abs(noise.mean()) < 4e-4 / math.sqrt(200) and 0.8e-4 < noise.std() < 1.2e-4
     for c in a[:20]:                                          # every draw regenerated from the row's seed
@@ -153,22 +154,23 @@ seed = {seed}
 
 # ---------------------------------------------------------------- bad input
 
+HEAD = 'scenario = "arm2_pi_sat"\nmetrics = ["rms_e"]\n'
 MALFORMED = [
-    ('scenario = "arm2_pi_sat"\nmetrics = ["rms_e"]\nrepeats = 3\n[grid]\n"firmware.K" = [1]\n', "repeats: unknown key"),
+    (HEAD + 'repeats = 3\n[grid]\n"firmware.K" = [1]\n', "repeats: unknown key"),
     ('scenario = "no_such_scenario"\nmetrics = ["rms_e"]\n[grid]\n"firmware.K" = [1]\n', "scenario: no scenario"),
     ('metrics = ["rms_e"]\n[grid]\n"firmware.K" = [1]\n', "scenario: missing"),
-    ('scenario = "arm2_pi_sat"\nmetrics = ["rms_e"]\n[grid]\n"firmware.K" = { logspace = [0, 10, 5] }\n',
+    (HEAD + '[grid]\n"firmware.K" = { logspace = [0, 10, 5] }\n',
      "grid.firmware.K: logspace: lo and hi must be > 0"),
-    ('scenario = "arm2_pi_sat"\nmetrics = ["rms_e"]\n[grid]\n"firmware.K" = { linspace = [1, 10, 0] }\n',
+    (HEAD + '[grid]\n"firmware.K" = { linspace = [1, 10, 0] }\n',
      "grid.firmware.K: linspace: expected [lo, hi, n]"),
-    ('scenario = "arm2_pi_sat"\nmetrics = ["rms_e"]\n[random]\nn = 3\nseed = 1\n"plant.payload_mass" = { uniform = [2, 1] }\n',
+    (HEAD + '[random]\nn = 3\nseed = 1\n"plant.payload_mass" = { uniform = [2, 1] }\n',
      "random.plant.payload_mass: uniform: expected a <= b"),
-    ('scenario = "arm2_pi_sat"\nmetrics = ["rms_e"]\n[random]\nn = 3\n"plant.payload_mass" = { uniform = [0, 1] }\n',
+    (HEAD + '[random]\nn = 3\n"plant.payload_mass" = { uniform = [0, 1] }\n',
      "random.seed: expected an integer"),
-    ('scenario = "arm2_pi_sat"\nmetrics = ["rms_e"]\n[grid]\n"gains.K" = [1, 2]\n', "unknown section gains"),
-    ('scenario = "arm2_pi_sat"\nmetrics = ["rms_e"]\ntimeout_s = -1\n[grid]\n"firmware.K" = [1]\n', "timeout_s: expected"),
-    ('scenario = "arm2_pi_sat"\nmetrics = ["rms_e"]\n[grid\n', "spec.toml"),
-    ('scenario = "arm2_pi_sat"\nmetrics = ["rms_e"]\nplot = { z = "K" }\n[grid]\n"firmware.K" = [1]\n', "plot.z: expected"),
+    (HEAD + '[grid]\n"gains.K" = [1, 2]\n', "unknown section gains"),
+    (HEAD + 'timeout_s = -1\n[grid]\n"firmware.K" = [1]\n', "timeout_s: expected"),
+    (HEAD + '[grid\n', "spec.toml"),
+    (HEAD + 'plot = { z = "K" }\n[grid]\n"firmware.K" = [1]\n', "plot.z: expected"),
 ]
 
 
@@ -208,7 +210,8 @@ timeout_s = 3
     assert set(rows) == {"ok", "fail", "hang"}
     assert rows["ok"]["status"] == "ok" and float(rows["ok"]["m"]) == 0.5 and float(rows["ok"]["v.1"]) == 2.5
     assert rows["ok"]["given_transport"] == "batch"           # the default where the runner offers it
-    assert all(row["transport"] == "batch" and row["scenario_file"].endswith("arm2_pi_sat.toml") for row in rows.values())
+    assert all(row["transport"] == "batch" and row["scenario_file"].endswith("arm2_pi_sat.toml")
+               for row in rows.values())
     assert rows["fail"]["status"] == "failed" and rows["fail"]["rc"] == "4"
     assert rows["fail"]["error"] == "fake: the plant went unstable at t = 0.1 s"
     assert rows["hang"]["status"] == "timeout" and "timeout of 3 s" in rows["hang"]["error"]
