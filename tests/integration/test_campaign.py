@@ -22,7 +22,7 @@ import numpy as np
 import pytest
 
 ROOT = Path(__file__).resolve().parents[2]
-BUILD = Path(os.environ.get("RCS_BUILD", ROOT / "build"))
+BUILD = Path(os.environ.get("RCS_BUILD", ROOT / "build")).resolve()
 EXE = BUILD / "bin/rcs-campaign"
 VENV_BIN = BUILD / "venv/bin"
 
