@@ -50,6 +50,7 @@ include firmware/can/rules.mk
 include firmware/mcu/rules.mk
 include host/mcu_bridge/rules.mk
 include host/rules.mk
+include host/batch/rules.mk
 include host/python/rules.mk
 include identification/rules.mk
 include tests/rules.mk

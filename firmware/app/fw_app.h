@@ -2,7 +2,9 @@
  * fw_setup, the transport's port, the timing histograms) and the files that
  * act on it: loops.c (the lockstep and realtime clocks around one tick),
  * telemetry.c (LCM status and config, stderr summaries, --timing-out),
- * rt.c (--rt), usage.c (--help); main.c strings them together. */
+ * rt.c (--rt), usage.c (--help), args.c (the command line); main.c strings
+ * them together. rcs-batch (host/batch) runs the same parts with the plant
+ * in its own process. */
 #ifndef FW_APP_H
 #define FW_APP_H
 
@@ -29,6 +31,17 @@ extern volatile int rcs_fw_steady;
 
 void fw_app_usage(FILE *f);
 int64_t fw_app_now_ns(void);
+
+/* The command line (argv[0] skipped): 0, 1 after --help, -1 with a
+ * one-line message in err. */
+int fw_app_parse_args(fw_setup *s, int argc, char **argv, char *err, size_t errlen);
+/* The robot file, then the configuration from the options; -1 with a message. */
+int fw_app_setup(fw_setup *s, char *err, size_t errlen);
+
+/* One tick once the state is in hand (fresh NULL: none came): resets, the
+ * law, the command to the port, the setpoint, status and config telemetry.
+ * Returns 1 when the run is over (the state of the plant's end time answered). */
+int fw_app_tick(fw_app *a, const fw_state *fresh, int64_t wake_ns);
 
 /* The run until its end: 0, or -1 when no first state came within --wait-state. */
 int fw_app_run_lockstep(fw_app *a);

@@ -23,11 +23,24 @@ typedef struct {
     int64_t status_seq, setpoint_seq, command_seq;
     int resets_pending;          /* CTRL_RESET messages since the last take */
     int64_t resets_malformed;
+    fw_lcm_sink sink;            /* set: the messages go there, not to LCM (fw_lcm_open_sink) */
+    void *sink_user;
 } lcm_impl;
 
 static lcm_impl g;
 static uint8_t g_buf[8192];
 static fw_port *g_port;
+
+/* Every message out: to LCM, or to the sink of a process that carries them itself. */
+static int publish(const char *channel, int len)
+{
+    if (len < 0) return -1;
+    if (g.sink) {
+        g.sink(channel, g_buf, (uint32_t)len, g.sink_user);
+        return 0;
+    }
+    return lcm_publish(g.lcm, channel, g_buf, (unsigned)len);
+}
 
 static int state_is_finite(const fw_state *s)
 {
@@ -37,12 +50,10 @@ static int state_is_finite(const fw_state *s)
     return 1;
 }
 
-static void on_state(const lcm_recv_buf_t *rbuf, const char *channel, void *user)
+void fw_lcm_feed_state(const void *data, uint32_t size)
 {
-    (void)channel;
-    (void)user;
     fw_state s;
-    const int r = fw_lcm_decode_state(&g.filter, rbuf->data, rbuf->data_size, &s);
+    const int r = fw_lcm_decode_state(&g.filter, data, size, &s);
     if (r == FW_LCM_STATE_MALFORMED) {
         g_port->c.states_malformed++;
         return;
@@ -59,6 +70,13 @@ static void on_state(const lcm_recv_buf_t *rbuf, const char *channel, void *user
     g.have_pending = 1;
 }
 
+static void on_state(const lcm_recv_buf_t *rbuf, const char *channel, void *user)
+{
+    (void)channel;
+    (void)user;
+    fw_lcm_feed_state(rbuf->data, rbuf->data_size);
+}
+
 /* CTRL_RESET: fixed-size fields, decoded into a stack struct (no allocation). */
 static void on_reset(const lcm_recv_buf_t *rbuf, const char *channel, void *user)
 {
@@ -73,9 +91,18 @@ static void on_reset(const lcm_recv_buf_t *rbuf, const char *channel, void *user
     g.resets_pending++;
 }
 
+static int take_pending(fw_state *out)
+{
+    if (!g.have_pending) return 0;
+    *out = g.pending;
+    g.have_pending = 0;
+    return 1;
+}
+
 static int poll_state(fw_port *p, fw_state *out, int64_t timeout_us)
 {
     (void)p;
+    if (!g.lcm) return take_pending(out);
     struct pollfd pfd = {.fd = lcm_get_fileno(g.lcm), .events = POLLIN, .revents = 0};
     int timeout_ms = (int)((timeout_us + 999) / 1000);
     /* Drain: LCM's receive queue drops the newest message when it is full. */
@@ -84,10 +111,7 @@ static int poll_state(fw_port *p, fw_state *out, int64_t timeout_us)
         if (r <= 0 || !(pfd.revents & POLLIN)) break;
         if (lcm_handle(g.lcm) != 0) break;
     }
-    if (!g.have_pending) return 0;
-    *out = g.pending;
-    g.have_pending = 0;
-    return 1;
+    return take_pending(out);
 }
 
 static int send_tendon_command(fw_port *p, const fw_command *cmd)
@@ -101,7 +125,7 @@ static int send_tendon_command(fw_port *p, const fw_command *cmd)
     m.mode = cmd->mode == FW_MODE_SAFE ? RCS_TENDON_COMMAND_T_MODE_SAFE : RCS_TENDON_COMMAND_T_MODE_TENSION;
     for (int i = 0; i < FW_MAX_TENDONS; ++i) m.tension_n[i] = cmd->tension_n[i];
     const int len = rcs_tendon_command_t_encode(g_buf, 0, (int)sizeof g_buf, &m);
-    if (len < 0 || lcm_publish(g.lcm, "TENDON_COMMAND", g_buf, (unsigned)len) != 0) {
+    if (publish("TENDON_COMMAND", len) != 0) {
         p->c.send_errors++;
         return -1;
     }
@@ -121,12 +145,21 @@ static int send_command(fw_port *p, const fw_command *cmd)
     m.mode = cmd->mode == FW_MODE_SAFE ? RCS_ARM_COMMAND_T_MODE_SAFE : RCS_ARM_COMMAND_T_MODE_TORQUE;
     for (int i = 0; i < FW_MAX_JOINTS; ++i) m.tau_nm[i] = cmd->tau_nm[i];
     const int len = rcs_arm_command_t_encode(g_buf, 0, (int)sizeof g_buf, &m);
-    if (len < 0 || lcm_publish(g.lcm, "ARM_COMMAND", g_buf, (unsigned)len) != 0) {
+    if (publish("ARM_COMMAND", len) != 0) {
         p->c.send_errors++;
         return -1;
     }
     p->c.commands_sent++;
     return 0;
+}
+
+static void fill_port(fw_port *port)
+{
+    memset(port, 0, sizeof *port);
+    port->impl = &g;
+    port->poll_state = poll_state;
+    port->send_command = send_command;
+    g_port = port;
 }
 
 int fw_lcm_open(const char *url, int num_joints, fw_port *port)
@@ -138,11 +171,17 @@ int fw_lcm_open(const char *url, int num_joints, fw_port *port)
     if (!lcm_subscribe(g.lcm, "CTRL_RESET", on_reset, NULL)) return -1;
     if (!port) return 0;
     if (!lcm_subscribe(g.lcm, "ARM_STATE", on_state, NULL)) return -1;
-    memset(port, 0, sizeof *port);
-    port->impl = &g;
-    port->poll_state = poll_state;
-    port->send_command = send_command;
-    g_port = port;
+    fill_port(port);
+    return 0;
+}
+
+int fw_lcm_open_sink(fw_lcm_sink sink, void *user, int num_joints, fw_port *port)
+{
+    memset(&g, 0, sizeof g);
+    g.filter.n = num_joints;
+    g.sink = sink;
+    g.sink_user = user;
+    fill_port(port);
     return 0;
 }
 
@@ -189,7 +228,7 @@ void fw_lcm_publish_tendon_setpoint(const fw_ctrl_data *d, int output)
     for (int i = 0; i < FW_MAX_TENDONS; ++i) m.tension_raw_n[i] = d->tendon.f.f_raw_n[i];
     m.saturated = (int8_t)d->tendon.f.saturated;
     const int len = rcs_tendon_setpoint_t_encode(g_buf, 0, (int)sizeof g_buf, &m);
-    if (len > 0) lcm_publish(g.lcm, "TENDON_SETPOINT", g_buf, (unsigned)len);
+    if (len > 0) publish("TENDON_SETPOINT", len);
 }
 
 void fw_lcm_publish_setpoint(const fw_ctrl_data *d, int n)
@@ -208,7 +247,7 @@ void fw_lcm_publish_setpoint(const fw_ctrl_data *d, int n)
         m.rho[i] = d->rho[i];
     }
     const int len = rcs_arm_setpoint_t_encode(g_buf, 0, (int)sizeof g_buf, &m);
-    if (len > 0) lcm_publish(g.lcm, "ARM_SETPOINT", g_buf, (unsigned)len);
+    if (len > 0) publish("ARM_SETPOINT", len);
 }
 
 void fw_lcm_publish_status(const fw_ctrl_data *d, const fw_port *p, const fw_status_extra *x)
@@ -257,7 +296,7 @@ void fw_lcm_publish_status(const fw_ctrl_data *d, const fw_port *p, const fw_sta
     m.fault_tick = d->state == FW_RUN_FAULT ? d->fault_tick : 0;
     m.overruns_window = d->overrun.ones;
     const int len = rcs_controller_status_t_encode(g_buf, 0, (int)sizeof g_buf, &m);
-    if (len > 0) lcm_publish(g.lcm, "CTRL_STATUS", g_buf, (unsigned)len);
+    if (len > 0) publish("CTRL_STATUS", len);
 }
 
 void fw_lcm_publish_config(const char *robot, const char *kind, int count, const char *const *names,
@@ -273,5 +312,5 @@ void fw_lcm_publish_config(const char *robot, const char *kind, int count, const
     m.names = (char **)names;
     m.values = (double *)values;
     const int len = rcs_param_set_t_encode(g_buf, 0, (int)sizeof g_buf, &m);
-    if (len > 0) lcm_publish(g.lcm, "CTRL_CONFIG", g_buf, (unsigned)len);
+    if (len > 0) publish("CTRL_CONFIG", len);
 }

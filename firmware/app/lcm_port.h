@@ -25,6 +25,13 @@ typedef struct {
  * the telemetry. */
 int fw_lcm_open(const char *url, int num_joints, fw_port *port);
 void fw_lcm_close(void);
+/* The same port and telemetry in a process that carries the messages itself
+ * (rcs-batch): every message encoded as over LCM goes to sink (channel, the
+ * encoded bytes), and the states come in as encoded ARM_STATE buffers through
+ * fw_lcm_feed_state, decoded and filtered as a received message is. */
+typedef void (*fw_lcm_sink)(const char *channel, const uint8_t *data, uint32_t size, void *user);
+int fw_lcm_open_sink(fw_lcm_sink sink, void *user, int num_joints, fw_port *port);
+void fw_lcm_feed_state(const void *data, uint32_t size);
 /* CTRL_RESET messages received since the last call (handled by the state
  * port's poll over LCM; drain != 0 handles pending LCM input first, without
  * blocking, for the other transports). */

@@ -18,6 +18,9 @@
 #define STATUS_EVERY_TICKS 100
 #define CONFIG_EVERY_TICKS 1000
 
+volatile unsigned long long rcs_fw_tick;
+volatile int rcs_fw_steady;
+
 int64_t fw_app_now_ns(void)
 {
     struct timespec ts;
@@ -31,8 +34,7 @@ static void sleep_until(int64_t t_ns)
     while (clock_nanosleep(CLOCK_MONOTONIC, TIMER_ABSTIME, &ts, NULL) == EINTR) {}
 }
 
-/* Everything a tick does after the state is in hand. Returns 1 when the run is over. */
-static int tick(fw_app *a, const fw_state *fresh, int64_t wake_ns)
+int fw_app_tick(fw_app *a, const fw_state *fresh, int64_t wake_ns)
 {
     fw_command cmd;
     const fw_run_state before = a->s.data.state;
@@ -85,14 +87,14 @@ int fw_app_run_lockstep(fw_app *a)
     if (!wait_first_state(a, &s)) return -1;
     int64_t wake = fw_app_now_ns();
     for (;;) {
-        if (tick(a, &s, wake)) return 0;
+        if (fw_app_tick(a, &s, wake)) return 0;
         int got = 0;
         const int64_t deadline = fw_app_now_ns() + (int64_t)(a->s.opt.lockstep_timeout_s * 1e9);
         while (!got && fw_app_now_ns() < deadline) got = a->port.poll_state(&a->port, &s, 100000);
         wake = fw_app_now_ns();
         if (!got) {                      /* the plant is gone: latch, answer once, stop */
             fw_ctrl_fault(&a->s.data, FW_FAULT_STALE_STATE);
-            tick(a, NULL, wake);
+            fw_app_tick(a, NULL, wake);
             return 0;
         }
     }
@@ -118,7 +120,7 @@ int fw_app_run_realtime(fw_app *a)
         const int64_t wake = fw_app_now_ns();
         fw_hist_add(&a->period_hist, (double)(wake - deadline) * 1e-3);
         if (k > 0) have = a->port.poll_state(&a->port, &s, 0);
-        tick(a, have ? &s : NULL, wake);
+        fw_app_tick(a, have ? &s : NULL, wake);
         if ((double)(wake - t0) * 1e-9 >= a->s.opt.duration_s) return 0;
         ++k;
         const int64_t end = fw_app_now_ns();

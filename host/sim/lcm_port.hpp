@@ -6,6 +6,7 @@
 
 #include <lcm/lcm-cpp.hpp>
 
+#include <cstddef>
 #include <cstdint>
 #include <string>
 #include <vector>
@@ -14,6 +15,16 @@
 #include "rcs/arm_state_t.hpp"
 
 namespace rcs_sim {
+
+// ARM_STATE of a sample into *m (num_joints set) and its bytes into *buf;
+// returns the size. The LCM port's message, also rcs-batch's.
+unsigned encode_state(const StateSample& s, rcs::arm_state_t* m, std::vector<uint8_t>* buf);
+
+// An ARM_COMMAND (n joint torques) or TENDON_COMMAND (2 tensions) as
+// received: counted, checked, and a valid one to sink. Malformed or invalid
+// ones are counted rejected and never reach the sink.
+void take_arm_command(const void* data, std::size_t size, int n, const CommandSink& sink, PortCounters* counters);
+void take_tendon_command(const void* data, std::size_t size, const CommandSink& sink, PortCounters* counters);
 
 class LcmPort : public Port {
  public:
@@ -27,9 +38,6 @@ class LcmPort : public Port {
  private:
   static void on_arm_command(const lcm_recv_buf_t* rbuf, const char* channel, void* self);
   static void on_tendon_command(const lcm_recv_buf_t* rbuf, const char* channel, void* self);
-  void take_arm_command(const lcm_recv_buf_t* rbuf);
-  void take_tendon_command(const lcm_recv_buf_t* rbuf);
-  void take(bool ok, const rcs::VecN& u, int64_t state_seq);  // to the sink, or rejected
 
   mutable lcm::LCM lcm_;
   const int n_;

@@ -29,11 +29,13 @@
 #include <cstdio>
 #include <cstring>
 #include <memory>
+#include <string>
 
 #include "options.hpp"
 #include "plant.hpp"
 #include "rcs/arm_command_t.hpp"
 #include "sim_loop.hpp"
+#include "start.hpp"
 
 namespace {
 
@@ -71,56 +73,12 @@ int main(int argc, char** argv) {
   }
 
   std::unique_ptr<Plant> plant;
-  try {
-    plant = rcs_sim::make_plant(o.robot, o.plant);
-    rcs_sim::SensorModel check(o.sensor, plant->n());  // the per-joint counts against the robot
-  } catch (const rcs_sim::OptionError& e) {
-    std::fprintf(stderr, "rcs-sim: %s (see --help)\n", e.what());
-    return kUsage;
-  } catch (const std::exception& e) {
-    std::fprintf(stderr, "rcs-sim: robot file: %s\n", e.what());
-    return kUsage;
-  }
-  const int n = plant->n();
-  VecN q0(n), qd0 = VecN::Zero(n);
-  if (o.have_q0) {
-    if (static_cast<int>(o.q0.size()) != n) {
-      std::fprintf(stderr, "rcs-sim: --q0 has %zu values; %s has %d joints\n", o.q0.size(), plant->robot().c_str(), n);
-      return kUsage;
-    }
-    for (int i = 0; i < n; ++i) q0(i) = o.q0[i];
-  } else if (!o.start_pose.empty()) {
-    if (!plant->pose(o.start_pose, &q0)) {
-      std::fprintf(stderr, "rcs-sim: --start-pose %s: %s has no such pose\n", o.start_pose.c_str(), plant->robot().c_str());
-      return kUsage;
-    }
-  } else if (plant->tendon_driven() && !o.have_xy) {
-    q0 = VecN::Zero(n);  // the tendon robot's rest configuration
-  } else if (!plant->from_xy(o.xy[0], o.xy[1], o.elbow_pos, &q0)) {
-    if (o.have_xy || n == 2)
-      std::fprintf(stderr, "rcs-sim: --start-xy %g,%g is out of the arm's reach\n", o.xy[0], o.xy[1]);
-    else
-      std::fprintf(stderr, "rcs-sim: give the start: --q0 or --start-pose NAME\n");
-    return kUsage;
-  }
-  if (o.have_qd0) {
-    if (static_cast<int>(o.qd0.size()) != n) {
-      std::fprintf(stderr, "rcs-sim: --qd0 has %zu values; %s has %d joints\n", o.qd0.size(), plant->robot().c_str(), n);
-      return kUsage;
-    }
-    for (int i = 0; i < n; ++i) qd0(i) = o.qd0[i];
-  }
-  const VecN qmin = plant->q_min(), qmax = plant->q_max(), qdmax = plant->qd_max();
-  for (int i = 0; i < n; ++i) {
-    if (q0(i) < qmin(i) || q0(i) > qmax(i)) {
-      std::fprintf(stderr, "rcs-sim: initial q%d = %g rad is outside [%g, %g] of the robot file\n", i + 1, q0(i),
-                   qmin(i), qmax(i));
-      return kUsage;
-    }
-    if (std::abs(qd0(i)) > qdmax(i)) {
-      std::fprintf(stderr, "rcs-sim: --qd0: |qd%d| = %g rad/s exceeds qd_max %g\n", i + 1, qd0(i), qdmax(i));
-      return kUsage;
-    }
+  VecN q0, qd0;
+  std::string why;
+  const int setup = rcs_sim::make_run_plant(o, &plant, &q0, &qd0, &why);
+  if (setup != kOk) {
+    std::fprintf(stderr, "rcs-sim: %s\n", why.c_str());
+    return setup;
   }
 
   if (!lcm_doubles_roundtrip()) {

@@ -67,13 +67,15 @@ struct Exchange {
 struct Run {
   Run(const Options& opt, Plant& p, const VecN& q0, const VecN& qd0, lcm::LCM& lcm)
       : o(opt), plant(p), m(make_sim_model(opt, p)), d(make_sim_data(m, q0, qd0)), sensor(opt.sensor, m.n),
-        inj(opt.faults, opt.period_us), tel(lcm, opt, p, sensor, inj, q0, qd0), port(open_port(opt, p)) {}
+        inj(opt.faults, opt.period_us), lcm_out(lcm), tel(&lcm, lcm_out, opt, p, sensor, inj, q0, qd0),
+        port(open_port(opt, p)) {}
   const Options& o;
   Plant& plant;
   const SimModel m;
   SimData d;
   SensorModel sensor;
   FaultInjector inj;
+  LcmSink lcm_out;
   Telemetry tel;
   std::unique_ptr<Port> port;
   Exchange x;

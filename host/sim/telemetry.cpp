@@ -3,21 +3,21 @@
 #include <cmath>
 #include <cstdio>
 
-#include "lcm_publish.hpp"
 
 namespace rcs_sim {
 
-Telemetry::Telemetry(lcm::LCM& lcm, const Options& o, const Plant& plant, const SensorModel& sensor,
-                     const FaultInjector& inj, const rcs::VecN& q0, const rcs::VecN& qd0)
-    : lcm_(lcm), plant_(plant), inj_(inj) {
+Telemetry::Telemetry(lcm::LCM* listen, MessageSink& out, const Options& o, const Plant& plant,
+                     const SensorModel& sensor, const FaultInjector& inj, const rcs::VecN& q0, const rcs::VecN& qd0)
+    : lcm_(listen), out_(out), plant_(plant), inj_(inj) {
   truth_.num_joints = plant.n();
   status_.clock_mode = o.realtime ? "realtime" : "lockstep";
   build_config(o, sensor, q0, qd0);
-  ctrl_config_ = lcm_subscribe(lcm_.getUnderlyingLCM(), "CTRL_CONFIG", &Telemetry::on_ctrl_config, this);
+  if (lcm_) ctrl_config_ = lcm_subscribe(lcm_->getUnderlyingLCM(), "CTRL_CONFIG", &Telemetry::on_ctrl_config, this);
+  else ready_ = true;
 }
 
 void Telemetry::stop_listening() {
-  if (ctrl_config_) lcm_unsubscribe(lcm_.getUnderlyingLCM(), ctrl_config_);
+  if (ctrl_config_) lcm_unsubscribe(lcm_->getUnderlyingLCM(), ctrl_config_);
   ctrl_config_ = nullptr;
 }
 
@@ -29,12 +29,12 @@ void Telemetry::publish_truth(const SimModel& m, const SimData& d) {
     truth_.qd_rad_s[i] = d.qd(i);
     truth_.tau_applied_nm[i] = d.tau_applied(i);
   }
-  publish_message(lcm_, "ARM_TRUTH", truth_, &buf_);
+  publish_message(out_, "ARM_TRUTH", truth_, &buf_);
 }
 
 void Telemetry::publish_config(int64_t t_us) {
   config_.t_us = t_us;
-  publish_message(lcm_, "PLANT_CONFIG", config_, &buf_);
+  publish_message(out_, "PLANT_CONFIG", config_, &buf_);
 }
 
 void Telemetry::publish_status(int64_t t_us, const RunCounts& c, bool done) {
@@ -45,7 +45,7 @@ void Telemetry::publish_status(int64_t t_us, const RunCounts& c, bool done) {
   status_.commands_rejected = c.port.rejected;
   status_.commands_late = c.late;
   status_.done = done ? 1 : 0;
-  publish_message(lcm_, "SIM_STATUS", status_, &buf_);
+  publish_message(out_, "SIM_STATUS", status_, &buf_);
   publish_faults(t_us, c, done);
 }
 
@@ -97,7 +97,7 @@ void Telemetry::publish_faults(int64_t t_us, const RunCounts& rc, bool done) {
   add("payload_kg", plant_.payload_kg());
   add("done", done ? 1 : 0);
   faults_.num_params = static_cast<int32_t>(faults_.names.size());
-  publish_message(lcm_, "SIM_FAULTS", faults_, &buf_);
+  publish_message(out_, "SIM_FAULTS", faults_, &buf_);
 }
 
 // PLANT_CONFIG: the plant's and the sensors' parameters, the run's options.

@@ -1,7 +1,9 @@
 // rcs-sim's telemetry, always on LCM whatever the port to the firmware:
 // ARM_TRUTH (the exact state), SIM_STATUS (counts), PLANT_CONFIG (the plant,
 // the sensors, the run's options), SIM_FAULTS (injection counts), CTRL_CONFIG
-// heard (the firmware is up), and the summary on stderr at exit.
+// heard (the firmware is up), and the summary on stderr at exit. The messages
+// go to a MessageSink: LCM, or rcs-batch's log (which has no CTRL_CONFIG to
+// hear: its firmware is set up before the plant).
 #pragma once
 
 #include <lcm/lcm-cpp.hpp>
@@ -11,6 +13,7 @@
 #include <vector>
 
 #include "faults.hpp"
+#include "lcm_publish.hpp"
 #include "options.hpp"
 #include "plant.hpp"
 #include "plant_step.hpp"
@@ -33,14 +36,15 @@ struct RunCounts {
 
 class Telemetry {
  public:
-  // Builds PLANT_CONFIG; listens on CTRL_CONFIG.
-  Telemetry(lcm::LCM& lcm, const Options& o, const Plant& plant, const SensorModel& sensor,
+  // Builds PLANT_CONFIG; listens on CTRL_CONFIG of listen (nullptr: the
+  // controller is ready).
+  Telemetry(lcm::LCM* listen, MessageSink& out, const Options& o, const Plant& plant, const SensorModel& sensor,
             const FaultInjector& inj, const rcs::VecN& q0, const rcs::VecN& qd0);
 
   // CTRL_CONFIG: any message means the firmware is up.
   bool controller_ready() const { return ready_; }
-  int fd() { return lcm_.getFileno(); }
-  int handle() { return lcm_.handle(); }  // one LCM message; < 0 on failure
+  int fd() { return lcm_ ? lcm_->getFileno() : -1; }
+  int handle() { return lcm_ ? lcm_->handle() : -1; }  // one LCM message; < 0 on failure
   void stop_listening();                  // once the firmware is up
 
   void publish_truth(const SimModel& m, const SimData& d);  // ARM_TRUTH
@@ -57,7 +61,8 @@ class Telemetry {
   void build_config(const Options& o, const SensorModel& sensor, const rcs::VecN& q0, const rcs::VecN& qd0);
   void publish_faults(int64_t t_us, const RunCounts& c, bool done);
 
-  lcm::LCM& lcm_;
+  lcm::LCM* lcm_;
+  MessageSink& out_;
   const Plant& plant_;
   const FaultInjector& inj_;
   lcm_subscription_t* ctrl_config_ = nullptr;  // the C API, as in lcm_port.cpp
