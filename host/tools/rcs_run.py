@@ -5,7 +5,8 @@ logger, firmware and simulator started and stopped together, analysed.
 Over LCM (the default) or SocketCAN on a Linux host's interface
 (--transport can --iface vcan0); where the kernel has no CAN, --vm runs the
 same scenario over vcan0 in the qemu VM harness (tests/hil/vm.sh) and brings
-the log back. The output folder (--out, printed) gets the log run.lcmlog, the
+the log back. --transport batch runs the firmware's tick and the plant's in
+one process (rcs-batch; lockstep, no faults), the same log written. The output folder (--out, printed) gets the log run.lcmlog, the
 programs' stderr, summary.json (the analysis) and plots/.
 
 Exit status: 0 the run completed without fault, 2 bad input (scenario file,
@@ -37,7 +38,8 @@ EXIT_OK, EXIT_BAD_INPUT, EXIT_FAULT, EXIT_FAILED, EXIT_INTERRUPTED = 0, 2, 3, 4,
 # The options: (flag, metavar or None for a switch, default, choices, help).
 # They drive parsing, the defaults and --help.
 OPTIONS = [
-    ("--transport", "lcm|can", "lcm", ("lcm", "can"), "state and commands over LCM or SocketCAN (default lcm)"),
+    ("--transport", "lcm|can|batch", "lcm", ("lcm", "can", "batch"),
+     "state and commands over LCM, SocketCAN, or in one process\n(batch: rcs-batch, lockstep only; default lcm)"),
     ("--iface", "NAME", "vcan0", None, "CAN interface of --transport can (default vcan0; --vm: vcan0 in the VM)"),
     ("--can", "fd|classic", "fd", ("fd", "classic"), "CAN frame set of firmware/can/rcs.dbc (default fd)"),
     ("--clock", "lockstep|realtime", None, ("lockstep", "realtime"), "override the scenario's clock"),
@@ -103,8 +105,16 @@ def parse(argv):
     return opts, positional[0]
 
 
-def check_transport(opts, explicit):
+def check_transport(opts, explicit, scn=None):
     """Transport options that cannot work are refused before anything starts."""
+    if opts["transport"] == "batch":
+        if opts["vm"]:
+            raise BadInput("--vm runs over CAN: drop --transport batch")
+        if scn is not None and scn.clock != "lockstep":
+            raise BadInput(f"--transport batch runs the lockstep clock only ({scn.name} is {scn.clock})")
+        if scn is not None and scn.section("faults"):
+            raise BadInput(f"--transport batch injects no faults ({scn.name} has a [faults] section)")
+        return
     if opts["vm"]:
         if "transport" in explicit and opts["transport"] != "can":
             raise BadInput("--vm runs over CAN (vcan0 in the VM): drop --transport lcm")
@@ -138,7 +148,10 @@ def default_out(scn):
 # ---------------------------------------------------------------- the run
 
 def run_here(scn, opts, out):
-    """The run on this host (LCM, or the named CAN interface): scenario.run."""
+    """The run on this host (LCM, the named CAN interface, or one process): scenario.run."""
+    if opts["transport"] == "batch":
+        return scenario.run_scenario_batch(out / "run.lcmlog", scn, opts["build"],
+                                           timeout_s=120 + 10 * (scn.duration_s or 4.0))
     fw_x, sim_x = transport_args(opts)
     warn = scenario.check_rmem_max()
     if warn:
@@ -275,8 +288,8 @@ def main(argv=None):
         explicit = {a[2:].split("=")[0].replace("-", "_") for a in argv if a.startswith("--")}
         sets = list(opts["set"]) + ([f"clock={opts['clock']}"] if opts["clock"] else [])
         scn = scenarios.load(name, sets)
-        check_transport(opts, explicit)
-        for prog in ("rcs-fw", "rcs-sim", "rcs-logger"):
+        check_transport(opts, explicit, scn)
+        for prog in ("rcs-fw", "rcs-sim", "rcs-logger") + (("rcs-batch",) if opts["transport"] == "batch" else ()):
             if not (Path(opts["build"]) / "bin" / prog).exists():
                 raise BadInput(f"{Path(opts['build']) / 'bin' / prog} is missing: run `make all`")
         scenarios.check(scn, opts["build"])
@@ -290,7 +303,7 @@ def main(argv=None):
     except OSError as e:
         print(f"rcs-run: cannot make the output folder: {e}", file=sys.stderr)
         return EXIT_BAD_INPUT
-    where = "LCM" if opts["transport"] != "can" else \
+    where = {"lcm": "LCM", "batch": "batch (one process)"}.get(opts["transport"]) or \
         f"CAN {opts['can']} on " + ("the VM's vcan0" if opts["vm"] else opts["iface"])
     print(f"rcs-run: {scn.name} ({scn.robot}, {scn.clock}) over {where}; output in {out}", flush=True)
     # Ctrl-C and SIGTERM stop the run, also where SIGINT came in ignored (a

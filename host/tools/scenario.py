@@ -104,8 +104,8 @@ def wait_announced(url_or_listener, fw, timeout_s=30.0):
 
 def commands(fw_args, sim_args, build, duration_s, clock, robot, url, fw_cmd_prefix=None):
     """(rcs-fw command, rcs-sim command) of a run: the robot, clock, duration
-    and LCM URL, then the scenario's options (a later option wins)."""
-    common = ["--robot", robot, "--clock", clock, "--duration", str(duration_s), "--lcm-url", url]
+    and LCM URL (None: none, rcs-batch), then the scenario's options (a later option wins)."""
+    common = ["--robot", robot, "--clock", clock, "--duration", str(duration_s)] + (["--lcm-url", url] if url else [])
     fw_cmd = list(fw_cmd_prefix or [str(Path(build) / "bin/rcs-fw")]) + common + list(fw_args)
     sim_cmd = [str(Path(build) / "bin/rcs-sim")] + common + list(sim_args)
     return fw_cmd, sim_cmd
@@ -191,6 +191,45 @@ def run_scenario(log_path, scn, build="build", fw_extra=(), sim_extra=(), overri
     args = scn.run_kwargs()
     args.update({k: v for k, v in kw.items() if v is not None})
     return run(log_path, scn.fw_args() + list(fw_extra), scn.sim_args() + list(sim_extra), build=build, **args)
+
+
+def batch_command(log_path, fw_args, sim_args, build="build", duration_s=4.0, clock="lockstep",
+                  robot="host/robots/arm2.robot", profile=False):
+    """rcs-batch's command of a run: the same rcs-fw and rcs-sim options as run() gives the two programs."""
+    build = Path(build) if Path(build).is_absolute() else ROOT / build
+    robot = str(ROOT / robot) if not Path(robot).is_absolute() else robot
+    fw_cmd, sim_cmd = commands(fw_args, sim_args, build, duration_s, clock, robot, None)
+    own = ["--log", str(log_path)] if log_path else []
+    return ([str(build / "bin/rcs-batch")] + own + (["--profile"] if profile else []) +
+            ["--fw"] + fw_cmd[1:] + ["--sim"] + sim_cmd[1:])
+
+
+def run_batch(log_path, fw_args, sim_args, build="build", duration_s=4.0, clock="lockstep",
+              robot="host/robots/arm2.robot", timeout_s=120, **_unused):
+    """run() in one process (rcs-batch): the same dict; the exit codes are
+    rcs-batch's split back into the firmware's (3: fault) and the plant's."""
+    log_path = Path(log_path)
+    log_path.parent.mkdir(parents=True, exist_ok=True)
+    cmd = batch_command(log_path, fw_args, sim_args, build, duration_s, clock, robot)
+    try:
+        p = subprocess.run(cmd, capture_output=True, text=True, timeout=timeout_s)
+    except subprocess.TimeoutExpired:
+        raise RunError(f"batch run timed out after {timeout_s} s: {' '.join(cmd)}") from None
+    lines = p.stderr.splitlines(keepends=True)
+    fw_err = "".join(x for x in lines if x.startswith("rcs-fw"))
+    sim_err = "".join(x for x in lines if not x.startswith("rcs-fw"))
+    fw_rc = 3 if p.returncode == 3 else 0 if p.returncode in (0, 4) else p.returncode
+    sim_rc = 0 if p.returncode in (0, 3) else p.returncode
+    return {"log": str(log_path), "url": None, "fw_rc": fw_rc, "sim_rc": sim_rc, "rc": p.returncode,
+            "fw_stderr": fw_err, "sim_stderr": sim_err, "fw_cmd": cmd, "sim_cmd": cmd}
+
+
+def run_scenario_batch(log_path, scn, build="build", overrides=(), **kw):
+    """run_scenario() through rcs-batch."""
+    scn = scn if isinstance(scn, scenarios.Scenario) else scenarios.load(scn, overrides)
+    args = scn.run_kwargs()
+    args.update({k: v for k, v in kw.items() if v is not None})
+    return run_batch(log_path, scn.fw_args(), scn.sim_args(), build=build, **args)
 
 
 def run_arm2_paper(log_path, controller, gain, build="build", clock=None, duration_s=None,
