@@ -96,7 +96,6 @@ int firmware_setup(fw_app* a, std::vector<char*>& argv) {
     std::fprintf(stderr, "rcs-batch: firmware: batch runs the lockstep clock only, without --rt, --cpu or --transport\n");
     return -1;
   }
-  if (!a->s.opt.quiet) fw_app_print_setup(a);
   static char rt[256];
   fw_app_rt_setup(a, rt, sizeof rt);  // nothing asked: the rt_* figures of CTRL_CONFIG, as rcs-fw's
   fw_hist_reset(&a->period_hist);
@@ -162,6 +161,7 @@ int main(int argc, char** argv) {
                  plant->n());
     return kUsage;
   }
+  if (!a->s.opt.quiet) fw_app_print_setup(a);
   rcs_batch::LogWriter log(args.log);
   if (!log.good()) {
     std::fprintf(stderr, "rcs-batch: cannot write %s: %s\n", args.log.c_str(), std::strerror(errno));
