@@ -114,3 +114,10 @@ BENCH_CAN_PKGS := gcc-arm-none-eabi libnewlib-arm-none-eabi qemu-system-arm valg
 bench-can:
 	@$(MAKE) --no-print-directory deps DEB_PKGS="$(BENCH_CAN_PKGS)"
 	$(PY) host/bench/can_codec.py --build $(BUILD) --doc docs/can-codec.md
+
+# The lockstep loop's ratio to real time over LCM and in batch, arm2 and Puma
+# (host/tools/bench_lockstep.py; the first part of `make bench`).
+.PHONY: bench-lockstep
+bench-lockstep: deps
+	@$(MAKE) --no-print-directory all
+	$(PY) host/tools/bench_lockstep.py --build $(BUILD) --out $(OUT)

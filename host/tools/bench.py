@@ -17,6 +17,9 @@ against a fine fixed-step reference; written to out/bench/puma560.json.
 Then the same Puma from Python (python_puma560(), host/bench/bench_python.py
 in build/venv): the rcs package against roboticstoolbox-python and pin, per
 call and batched; written to out/bench/python.json.
+First the lockstep closed loop's ratio to real time over LCM and in batch
+(rcs-batch), arm2 and Puma 560, with the per-tick cost breakdown
+(host/tools/bench_lockstep.py, out/bench/lockstep.json).
 Figures on shared machines are noisy: they are reported (medians, and ratios
 against the peer measured in the same run), never asserted."""
 import argparse
@@ -30,6 +33,7 @@ from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 import analyze_run  # noqa: E402
+import bench_lockstep  # noqa: E402
 import numpy as np  # noqa: E402
 import scenario  # noqa: E402
 
@@ -428,8 +432,10 @@ def main(argv=None):
     ap.add_argument("--build", default="build")
     ap.add_argument("--out", default="out")
     ap.add_argument("--duration", type=float, default=10.0, help="real-time run length in s (default 10)")
-    ap.add_argument("--only", choices=["arm2", "puma560", "python", "ident"], help="run one part only")
+    ap.add_argument("--only", choices=["lockstep", "arm2", "puma560", "python", "ident"], help="run one part only")
     a = ap.parse_args(argv)
+    if a.only in (None, "lockstep"):
+        bench_lockstep.bench(a.build, a.out)
     if a.only in (None, "arm2"):
         realtime_arm2(a.build, a.out, a.duration)
     if a.only in (None, "puma560"):

@@ -1,0 +1,138 @@
+#!/usr/bin/env python3
+"""bench_lockstep: the lockstep closed loop's ratio to real time, over LCM
+(rcs-fw, rcs-sim and rcs-logger, three processes) and in batch (rcs-batch,
+one process, the same log written), for the arm2 and the Puma 560 scenarios
+of `make run`; medians of a few repeats, with the per-tick cost breakdown.
+
+The ratio is plant time over the loop's wall time: over LCM from the
+logger's receive stamps of the first and the last ARM_STATE, in batch from
+rcs-batch --profile (its loop, set-up excluded). The breakdown is rcs-batch's
+(the firmware's tick with its messages, the plant's RK4 step, the state out
+and the command in, both encoded, logged and decoded); over LCM the rest of a
+tick, LCM's per-tick time less the batch's, is the transport (syscalls,
+LCM's receive thread, the logger, the scheduler). "batch w/o plant" is the
+ratio the batch would give if the plant step cost nothing: the ceiling of
+the transport and the firmware. The process's whole wall
+time, start-up included, is given too. Figures on a shared machine are
+noisy: reported, never asserted. Writes OUT/bench/lockstep.json.
+
+Exit: 0, 1 a run failed, 2 bad input."""
+import argparse
+import json
+import statistics
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "python" / "rcs"))
+import scenario  # noqa: E402
+import scenarios  # noqa: E402
+from lcmlog import LogReader  # noqa: E402
+
+SCENARIOS = {"arm2": "arm2_pi_sat", "puma560": "puma560_pi_sat"}
+PARTS = ("fw_tick", "plant_step", "state_out", "command_in")
+
+
+def lcm_run(scn, build, log):
+    """One LCM lockstep run: {ticks, loop_s, ratio, process_s}."""
+    t0 = time.monotonic()
+    res = scenario.run_scenario(log, scn, build)
+    process_s = time.monotonic() - t0
+    if res["sim_rc"] != 0 or res["fw_rc"] != 0:
+        raise RuntimeError(f"{scn.name} over LCM failed: rcs-fw {res['fw_rc']}, rcs-sim {res['sim_rc']}")
+    stamps = [ev.timestamp_us for ev in LogReader(str(log)) if ev.channel == "ARM_STATE"]
+    loop_s = (stamps[-1] - stamps[0]) * 1e-6
+    ticks = len(stamps) - 1
+    plant_s = ticks * 1e-3
+    return {"ticks": ticks, "loop_s": loop_s, "ratio": plant_s / loop_s, "process_s": process_s,
+            "per_tick_us": loop_s / ticks * 1e6}
+
+
+def batch_run(scn, build, log):
+    """One rcs-batch run with --profile: its JSON line plus the process's wall time."""
+    kw = scn.run_kwargs()
+    cmd = scenario.batch_command(log, scn.fw_args(), scn.sim_args(), build, kw.get("duration_s", 4.0), kw["clock"],
+                                 kw["robot"], profile=True)
+    t0 = time.monotonic()
+    p = subprocess.run(cmd, capture_output=True, text=True, timeout=600)
+    process_s = time.monotonic() - t0
+    if p.returncode != 0:
+        raise RuntimeError(f"{scn.name} in batch failed (exit {p.returncode}): {p.stderr.strip().splitlines()[-1:]}")
+    r = json.loads(p.stdout.strip().splitlines()[-1])
+    return {"ticks": r["ticks"], "loop_s": r["wall_s"], "ratio": r["ratio_real_time"], "process_s": process_s,
+            "per_tick_us": r["per_tick_us"]["total"], "parts_us": {k: r["per_tick_us"][k] for k in PARTS}}
+
+
+def median_of(runs, key):
+    return statistics.median(r[key] for r in runs)
+
+
+def bench(build, out, repeats=3, robots=("arm2", "puma560"), progress=print):
+    """{robot: {"lcm": {..}, "batch": {..}}} of medians; written to out/bench/lockstep.json."""
+    result = {}
+    with tempfile.TemporaryDirectory() as tmp:
+        for robot in robots:
+            scn = scenarios.load(SCENARIOS[robot])
+            progress(f"[bench] lockstep {scn.name}: {repeats} runs over LCM, {repeats} in batch ...")
+            lcm = [lcm_run(scn, build, Path(tmp) / f"{robot}_lcm{i}.lcmlog") for i in range(repeats)]
+            bat = [batch_run(scn, build, Path(tmp) / f"{robot}_batch{i}.lcmlog") for i in range(repeats)]
+            parts = {k: statistics.median(r["parts_us"][k] for r in bat) for k in PARTS}
+            b = {k: median_of(bat, k) for k in ("ratio", "per_tick_us", "loop_s", "process_s")}
+            # what the batch allows beside the plant: the ratio if the plant step cost nothing
+            b["ratio_without_plant"] = 1e3 / (b["per_tick_us"] - parts["plant_step"])
+            m = {k: median_of(lcm, k) for k in ("ratio", "per_tick_us", "loop_s", "process_s")}
+            m["transport_us"] = m["per_tick_us"] - b["per_tick_us"]
+            result[robot] = {"scenario": scn.name, "ticks": lcm[0]["ticks"], "repeats": repeats,
+                             "lcm": m, "batch": dict(b, parts_us=parts),
+                             "runs": {"lcm": lcm, "batch": bat}}
+    path = Path(out) / "bench" / "lockstep.json"
+    path.parent.mkdir(parents=True, exist_ok=True)
+    path.write_text(json.dumps(result, indent=1) + "\n")
+    progress(table(result))
+    progress(f"[bench] wrote {path}")
+    return result
+
+
+def table(result):
+    lines = ["lockstep ratio to real time (median of repeats; per tick in us):",
+             f"  {'scenario':<16}{'LCM':>8}{'batch':>8}   {'plant step':>10}{'fw tick':>9}{'state out':>10}"
+             f"{'cmd in':>8}{'batch':>8}{'LCM':>8}{'transport':>10}{'batch w/o plant':>17}"]
+    for r in result.values():
+        p = r["batch"]["parts_us"]
+        lines.append(f"  {r['scenario']:<16}{r['lcm']['ratio']:>7.1f}x{r['batch']['ratio']:>7.1f}x   "
+                     f"{p['plant_step']:>10.2f}{p['fw_tick']:>9.2f}{p['state_out']:>10.2f}{p['command_in']:>8.2f}"
+                     f"{r['batch']['per_tick_us']:>8.2f}{r['lcm']['per_tick_us']:>8.2f}{r['lcm']['transport_us']:>10.2f}"
+                     f"{r['batch']['ratio_without_plant']:>16.1f}x")
+    lines.append("  (transport: LCM's per-tick time less the batch's; process wall time with start-up: "
+                 + ", ".join(f"{r['scenario']} LCM {r['lcm']['process_s']:.2f} s, batch {r['batch']['process_s']:.2f} s"
+                             for r in result.values()) + ")")
+    return "\n".join(lines)
+
+
+def main(argv=None):
+    ap = argparse.ArgumentParser(prog="bench_lockstep", description=__doc__.split("\n\n")[0],
+                                 epilog=__doc__.split("\n\n", 1)[1], formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--build", default=str(scenario.ROOT / "build"), help="build folder (default build/)")
+    ap.add_argument("--out", default=str(scenario.ROOT / "out"), help="output folder (default out/)")
+    ap.add_argument("--repeats", type=int, default=3, help="runs per robot and transport (default 3)")
+    ap.add_argument("--robot", choices=sorted(SCENARIOS), action="append", help="one robot only (repeatable)")
+    a = ap.parse_args(argv)
+    if a.repeats < 1:
+        ap.error("--repeats must be at least 1")
+    for exe in ("rcs-fw", "rcs-sim", "rcs-logger", "rcs-batch"):
+        if not (Path(a.build) / "bin" / exe).exists():
+            print(f"bench_lockstep: {Path(a.build) / 'bin' / exe} is missing: run `make all`", file=sys.stderr)
+            return 2
+    try:
+        bench(a.build, a.out, a.repeats, tuple(a.robot or SCENARIOS))
+    except (RuntimeError, scenario.RunError) as e:
+        print(f"bench_lockstep: {e}", file=sys.stderr)
+        return 1
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
