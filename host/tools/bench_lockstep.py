@@ -70,12 +70,12 @@ def median_of(runs, key):
     return statistics.median(r[key] for r in runs)
 
 
-def bench(build, out, repeats=3, robots=("arm2", "puma560"), progress=print):
+def bench(build, out, repeats=3, robots=("arm2", "puma560"), sets=(), progress=print, json_path=None):
     """{robot: {"lcm": {..}, "batch": {..}}} of medians; written to out/bench/lockstep.json."""
     result = {}
     with tempfile.TemporaryDirectory() as tmp:
         for robot in robots:
-            scn = scenarios.load(SCENARIOS[robot])
+            scn = scenarios.load(SCENARIOS[robot], sets)
             progress(f"[bench] lockstep {scn.name}: {repeats} runs over LCM, {repeats} in batch ...")
             lcm = [lcm_run(scn, build, Path(tmp) / f"{robot}_lcm{i}.lcmlog") for i in range(repeats)]
             bat = [batch_run(scn, build, Path(tmp) / f"{robot}_batch{i}.lcmlog") for i in range(repeats)]
@@ -85,10 +85,10 @@ def bench(build, out, repeats=3, robots=("arm2", "puma560"), progress=print):
             b["ratio_without_plant"] = 1e3 / (b["per_tick_us"] - parts["plant_step"])
             m = {k: median_of(lcm, k) for k in ("ratio", "per_tick_us", "loop_s", "process_s")}
             m["transport_us"] = m["per_tick_us"] - b["per_tick_us"]
-            result[robot] = {"scenario": scn.name, "ticks": lcm[0]["ticks"], "repeats": repeats,
+            result[robot] = {"scenario": scn.name, "sets": list(sets), "ticks": lcm[0]["ticks"], "repeats": repeats,
                              "lcm": m, "batch": dict(b, parts_us=parts),
                              "runs": {"lcm": lcm, "batch": bat}}
-    path = Path(out) / "bench" / "lockstep.json"
+    path = Path(json_path) if json_path else Path(out) / "bench" / "lockstep.json"
     path.parent.mkdir(parents=True, exist_ok=True)
     path.write_text(json.dumps(result, indent=1) + "\n")
     progress(table(result))
@@ -119,6 +119,9 @@ def main(argv=None):
     ap.add_argument("--out", default=str(scenario.ROOT / "out"), help="output folder (default out/)")
     ap.add_argument("--repeats", type=int, default=3, help="runs per robot and transport (default 3)")
     ap.add_argument("--robot", choices=sorted(SCENARIOS), action="append", help="one robot only (repeatable)")
+    ap.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
+                    help="override a scenario key for both transports (rcs-run --set), e.g. plant.substeps=2")
+    ap.add_argument("--json", metavar="FILE", help="write the figures here (default OUT/bench/lockstep.json)")
     a = ap.parse_args(argv)
     if a.repeats < 1:
         ap.error("--repeats must be at least 1")
@@ -127,7 +130,10 @@ def main(argv=None):
             print(f"bench_lockstep: {Path(a.build) / 'bin' / exe} is missing: run `make all`", file=sys.stderr)
             return 2
     try:
-        bench(a.build, a.out, a.repeats, tuple(a.robot or SCENARIOS))
+        bench(a.build, a.out, a.repeats, tuple(a.robot or SCENARIOS), a.set, json_path=a.json)
+    except scenarios.ScenarioError as e:
+        print(f"bench_lockstep: {e}", file=sys.stderr)
+        return 2
     except (RuntimeError, scenario.RunError) as e:
         print(f"bench_lockstep: {e}", file=sys.stderr)
         return 1

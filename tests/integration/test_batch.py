@@ -5,6 +5,7 @@ for byte those that rcs-fw and rcs-sim exchange over LCM, and the figures of
 analyze_run are equal (host/tools/batch_compare.py, which `make run`'s other
 scenarios pass too). The comparison sees a change in the 7th digit of the
 payload; bad input is a one-line error with exit code 2."""
+import json
 import subprocess
 
 import pytest
@@ -65,3 +66,25 @@ def test_bad_input_is_one_line_exit_2(batch_exe, args, needle):
 def test_help(batch_exe):
     p = subprocess.run([str(batch_exe), "--help"], capture_output=True, text=True, timeout=30)
     assert p.returncode == 0 and "usage: rcs-batch" in p.stdout and "Exit:" in p.stdout
+
+
+def rcs_run(build, *args):
+    return subprocess.run([str(build / "bin/rcs-run"), *args], capture_output=True, text=True, timeout=120)
+
+
+def test_rcs_run_transport_batch(build, batch_exe, tmp_path):
+    p = rcs_run(build, "arm2_pi_sat", "--transport", "batch", "--set", "duration_s=1", "--no-plots",
+                "--out", str(tmp_path))
+    assert p.returncode == 0, p.stderr
+    summary = json.loads((tmp_path / "summary.json").read_text())
+    assert summary["transport"] == "batch" and summary["analysis"]["num_states"] == 1001
+
+
+@pytest.mark.parametrize("sets,needle", [
+    (["faults.inject_drop=0.05"], "injects no faults"),
+    (["clock=realtime"], "lockstep clock only"),
+])
+def test_rcs_run_batch_refuses_what_it_cannot_run(build, batch_exe, tmp_path, sets, needle):
+    p = rcs_run(build, "arm2_pi_sat", "--transport", "batch", *[x for s in sets for x in ("--set", s)],
+                "--out", str(tmp_path))
+    assert p.returncode == 2 and needle in p.stderr and len(p.stderr.strip().splitlines()) == 1, p.stderr
