@@ -124,6 +124,7 @@ BatchResult run_batch(fw_app* a, const Options& o, Plant& plant, const VecN& q0,
   send_state(s);
   Laps laps{costs != nullptr};
   TickCosts sum;
+  if (costs) log.time_into(&sum.log_ns);
   const int64_t t0 = now_ns();
   laps.t = t0;
   bool fw_done = false;
@@ -147,6 +148,7 @@ BatchResult run_batch(fw_app* a, const Options& o, Plant& plant, const VecN& q0,
     laps.lap(&sum.state_ns);
   }
   sum.total_ns = now_ns() - t0;
+  log.time_into(nullptr);
   sum.ticks = s.d.k;
   BatchResult r;
   r.sim_code = finish(s, code, why);

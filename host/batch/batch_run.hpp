@@ -20,6 +20,7 @@ struct TickCosts {
   int64_t plant_ns = 0;    // step_plant: the RK4 sub-steps
   int64_t state_ns = 0;    // sense, ARM_STATE encoded, logged and decoded by the firmware, ARM_TRUTH, SIM_STATUS
   int64_t command_ns = 0;  // the firmware's command decoded and checked by the simulator
+  int64_t log_ns = 0;      // of fw_ns and state_ns: the messages written into the log's buffer and file
   int64_t total_ns = 0;    // the whole run's loop
 };
 

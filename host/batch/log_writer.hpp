@@ -23,14 +23,18 @@ class LogWriter {
   // False if a write failed.
   bool close();
   int64_t events() const { return events_; }
+  // Profiling: the wall time spent in write() is added to *ns (nullptr: not timed).
+  void time_into(int64_t* ns) { time_ns_ = ns; }
 
  private:
   void flush();
   std::string path_;
   FILE* f_ = nullptr;
-  std::vector<uint8_t> buf_;
+  std::vector<uint8_t> buf_;  // events not yet written: buf_[0, len_)
+  std::size_t len_ = 0;
   int64_t events_ = 0;
   bool failed_ = false;
+  int64_t* time_ns_ = nullptr;
 };
 
 }  // namespace rcs_batch

@@ -29,7 +29,9 @@ const char kUsageText[] =
     "encoded ARM_STATE and ARM_COMMAND. Every message both would publish on LCM goes to FILE in\n"
     "lcm-logger's format (host/tools/analyze_run.py reads it). Lockstep clock only; no --inject-*.\n"
     "  --log FILE    the run's log (default: none; the messages are still encoded)\n"
-    "  --profile     where a tick's time goes, one JSON line on stdout\n"
+    "  --profile     where a tick's time goes, one JSON line on stdout (per tick in us: fw_tick,\n"
+    "                plant_step, state_out, command_in, total; log_write is part of fw_tick and\n"
+    "                state_out); the clock reads add about 0.3 us per tick\n"
     "  --fw ...      the firmware's options, up to --sim\n"
     "  --sim ...     the simulator's options, to the end\n"
     "  --help        this text\n"
@@ -132,10 +134,10 @@ void print_profile(const TickCosts& c, double plant_s) {
   const int64_t other = c.total_ns - c.fw_ns - c.plant_ns - c.state_ns - c.command_ns;
   std::printf("{\"ticks\": %lld, \"plant_s\": %.6f, \"wall_s\": %.6f, \"ratio_real_time\": %.2f, \"per_tick_us\": "
               "{\"fw_tick\": %.3f, \"plant_step\": %.3f, \"state_out\": %.3f, \"command_in\": %.3f, \"other\": %.3f, "
-              "\"total\": %.3f}}\n",
+              "\"total\": %.3f, \"log_write\": %.3f}}\n",
               static_cast<long long>(c.ticks), plant_s, c.total_ns * 1e-9,
               c.total_ns > 0 ? plant_s / (c.total_ns * 1e-9) : 0.0, c.fw_ns / k, c.plant_ns / k, c.state_ns / k,
-              c.command_ns / k, other / k, c.total_ns / k);
+              c.command_ns / k, other / k, c.total_ns / k, c.log_ns / k);
 }
 
 }  // namespace

@@ -8,7 +8,8 @@ The ratio is plant time over the loop's wall time: over LCM from the
 logger's receive stamps of the first and the last ARM_STATE, in batch from
 rcs-batch --profile (its loop, set-up excluded). The breakdown is rcs-batch's
 (the firmware's tick with its messages, the plant's RK4 step, the state out
-and the command in, both encoded, logged and decoded); over LCM the rest of a
+and the command in, both encoded, logged and decoded; "(log)" is the part of
+them spent writing the log); over LCM the rest of a
 tick, LCM's per-tick time less the batch's, is the transport (syscalls,
 LCM's receive thread, the logger, the scheduler). "batch w/o plant" is the
 ratio the batch would give if the plant step cost nothing: the ceiling of
@@ -63,7 +64,7 @@ def batch_run(scn, build, log):
         raise RuntimeError(f"{scn.name} in batch failed (exit {p.returncode}): {p.stderr.strip().splitlines()[-1:]}")
     r = json.loads(p.stdout.strip().splitlines()[-1])
     return {"ticks": r["ticks"], "loop_s": r["wall_s"], "ratio": r["ratio_real_time"], "process_s": process_s,
-            "per_tick_us": r["per_tick_us"]["total"], "parts_us": {k: r["per_tick_us"][k] for k in PARTS}}
+            "per_tick_us": r["per_tick_us"]["total"], "parts_us": {k: r["per_tick_us"][k] for k in PARTS + ("log_write",)}}
 
 
 def median_of(runs, key):
@@ -79,7 +80,7 @@ def bench(build, out, repeats=3, robots=("arm2", "puma560"), sets=(), progress=p
             progress(f"[bench] lockstep {scn.name}: {repeats} runs over LCM, {repeats} in batch ...")
             lcm = [lcm_run(scn, build, Path(tmp) / f"{robot}_lcm{i}.lcmlog") for i in range(repeats)]
             bat = [batch_run(scn, build, Path(tmp) / f"{robot}_batch{i}.lcmlog") for i in range(repeats)]
-            parts = {k: statistics.median(r["parts_us"][k] for r in bat) for k in PARTS}
+            parts = {k: statistics.median(r["parts_us"][k] for r in bat) for k in PARTS + ("log_write",)}
             b = {k: median_of(bat, k) for k in ("ratio", "per_tick_us", "loop_s", "process_s")}
             # what the batch allows beside the plant: the ratio if the plant step cost nothing
             b["ratio_without_plant"] = 1e3 / (b["per_tick_us"] - parts["plant_step"])
@@ -99,11 +100,11 @@ def bench(build, out, repeats=3, robots=("arm2", "puma560"), sets=(), progress=p
 def table(result):
     lines = ["lockstep ratio to real time (median of repeats; per tick in us):",
              f"  {'scenario':<16}{'LCM':>8}{'batch':>8}   {'plant step':>10}{'fw tick':>9}{'state out':>10}"
-             f"{'cmd in':>8}{'batch':>8}{'LCM':>8}{'transport':>10}{'batch w/o plant':>17}"]
+             f"{'cmd in':>8}{'(log)':>7}{'batch':>8}{'LCM':>8}{'transport':>10}{'batch w/o plant':>17}"]
     for r in result.values():
         p = r["batch"]["parts_us"]
         lines.append(f"  {r['scenario']:<16}{r['lcm']['ratio']:>7.1f}x{r['batch']['ratio']:>7.1f}x   "
-                     f"{p['plant_step']:>10.2f}{p['fw_tick']:>9.2f}{p['state_out']:>10.2f}{p['command_in']:>8.2f}"
+                     f"{p['plant_step']:>10.2f}{p['fw_tick']:>9.2f}{p['state_out']:>10.2f}{p['command_in']:>8.2f}{p['log_write']:>7.2f}"
                      f"{r['batch']['per_tick_us']:>8.2f}{r['lcm']['per_tick_us']:>8.2f}{r['lcm']['transport_us']:>10.2f}"
                      f"{r['batch']['ratio_without_plant']:>16.1f}x")
     lines.append("  (transport: LCM's per-tick time less the batch's; process wall time with start-up: "
