@@ -17,9 +17,9 @@ namespace {
 using rcs::VecN;
 using namespace rcs_sim;
 
-int64_t now_ns() {
+int64_t now_ns(clockid_t clock = CLOCK_MONOTONIC) {
   timespec ts;
-  clock_gettime(CLOCK_MONOTONIC, &ts);
+  clock_gettime(clock, &ts);
   return static_cast<int64_t>(ts.tv_sec) * 1000000000LL + ts.tv_nsec;
 }
 
@@ -125,7 +125,7 @@ BatchResult run_batch(fw_app* a, const Options& o, Plant& plant, const VecN& q0,
   Laps laps{costs != nullptr};
   TickCosts sum;
   if (costs) log.time_into(&sum.log_ns);
-  const int64_t t0 = now_ns();
+  const int64_t t0 = now_ns(), cpu0 = now_ns(CLOCK_PROCESS_CPUTIME_ID);
   laps.t = t0;
   bool fw_done = false;
   int code = kOk;
@@ -148,6 +148,7 @@ BatchResult run_batch(fw_app* a, const Options& o, Plant& plant, const VecN& q0,
     laps.lap(&sum.state_ns);
   }
   sum.total_ns = now_ns() - t0;
+  sum.cpu_ns = now_ns(CLOCK_PROCESS_CPUTIME_ID) - cpu0;
   log.time_into(nullptr);
   sum.ticks = s.d.k;
   BatchResult r;

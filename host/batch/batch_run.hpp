@@ -22,6 +22,7 @@ struct TickCosts {
   int64_t command_ns = 0;  // the firmware's command decoded and checked by the simulator
   int64_t log_ns = 0;      // of fw_ns and state_ns: the messages written into the log's buffer and file
   int64_t total_ns = 0;    // the whole run's loop
+  int64_t cpu_ns = 0;      // of it, on the CPU (the rest: descheduled on a shared machine)
 };
 
 struct BatchResult {

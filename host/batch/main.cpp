@@ -132,11 +132,13 @@ int simulator_setup(std::vector<char*>& argv, rcs_sim::Options* o, std::unique_p
 void print_profile(const TickCosts& c, double plant_s) {
   const double k = c.ticks > 0 ? 1e3 * static_cast<double>(c.ticks) : 1.0;  // ns -> us per tick
   const int64_t other = c.total_ns - c.fw_ns - c.plant_ns - c.state_ns - c.command_ns;
-  std::printf("{\"ticks\": %lld, \"plant_s\": %.6f, \"wall_s\": %.6f, \"ratio_real_time\": %.2f, \"per_tick_us\": "
+  std::printf("{\"ticks\": %lld, \"plant_s\": %.6f, \"wall_s\": %.6f, \"ratio_real_time\": %.2f, \"cpu_s\": %.6f, "
+              "\"ratio_real_time_cpu\": %.2f, \"per_tick_us\": "
               "{\"fw_tick\": %.3f, \"plant_step\": %.3f, \"state_out\": %.3f, \"command_in\": %.3f, \"other\": %.3f, "
               "\"total\": %.3f, \"log_write\": %.3f}}\n",
               static_cast<long long>(c.ticks), plant_s, c.total_ns * 1e-9,
-              c.total_ns > 0 ? plant_s / (c.total_ns * 1e-9) : 0.0, c.fw_ns / k, c.plant_ns / k, c.state_ns / k,
+              c.total_ns > 0 ? plant_s / (c.total_ns * 1e-9) : 0.0, c.cpu_ns * 1e-9,
+              c.cpu_ns > 0 ? plant_s / (c.cpu_ns * 1e-9) : 0.0, c.fw_ns / k, c.plant_ns / k, c.state_ns / k,
               c.command_ns / k, other / k, c.total_ns / k, c.log_ns / k);
 }
 

@@ -13,8 +13,10 @@ them spent writing the log); over LCM the rest of a
 tick, LCM's per-tick time less the batch's, is the transport (syscalls,
 LCM's receive thread, the logger, the scheduler). "batch w/o plant" is the
 ratio the batch would give if the plant step cost nothing: the ceiling of
-the transport and the firmware. The process's whole wall
-time, start-up included, is given too. Figures on a shared machine are
+the transport and the firmware. "(CPU)" is the batch's
+ratio on its CPU time (what a core of its own would give; the wall-time
+ratio also counts the time the process waited for a shared core). The
+process's whole wall time, start-up included, is given too. Figures on a shared machine are
 noisy: reported, never asserted. Writes OUT/bench/lockstep.json.
 
 Exit: 0, 1 a run failed, 2 bad input."""
@@ -64,6 +66,7 @@ def batch_run(scn, build, log):
         raise RuntimeError(f"{scn.name} in batch failed (exit {p.returncode}): {p.stderr.strip().splitlines()[-1:]}")
     r = json.loads(p.stdout.strip().splitlines()[-1])
     return {"ticks": r["ticks"], "loop_s": r["wall_s"], "ratio": r["ratio_real_time"], "process_s": process_s,
+            "ratio_cpu": r["ratio_real_time_cpu"],
             "per_tick_us": r["per_tick_us"]["total"], "parts_us": {k: r["per_tick_us"][k] for k in PARTS + ("log_write",)}}
 
 
@@ -81,7 +84,7 @@ def bench(build, out, repeats=3, robots=("arm2", "puma560"), sets=(), progress=p
             lcm = [lcm_run(scn, build, Path(tmp) / f"{robot}_lcm{i}.lcmlog") for i in range(repeats)]
             bat = [batch_run(scn, build, Path(tmp) / f"{robot}_batch{i}.lcmlog") for i in range(repeats)]
             parts = {k: statistics.median(r["parts_us"][k] for r in bat) for k in PARTS + ("log_write",)}
-            b = {k: median_of(bat, k) for k in ("ratio", "per_tick_us", "loop_s", "process_s")}
+            b = {k: median_of(bat, k) for k in ("ratio", "ratio_cpu", "per_tick_us", "loop_s", "process_s")}
             # what the batch allows beside the plant: the ratio if the plant step cost nothing
             b["ratio_without_plant"] = 1e3 / (b["per_tick_us"] - parts["plant_step"])
             m = {k: median_of(lcm, k) for k in ("ratio", "per_tick_us", "loop_s", "process_s")}
@@ -99,11 +102,11 @@ def bench(build, out, repeats=3, robots=("arm2", "puma560"), sets=(), progress=p
 
 def table(result):
     lines = ["lockstep ratio to real time (median of repeats; per tick in us):",
-             f"  {'scenario':<16}{'LCM':>8}{'batch':>8}   {'plant step':>10}{'fw tick':>9}{'state out':>10}"
+             f"  {'scenario':<16}{'LCM':>8}{'batch':>8}{'(CPU)':>9}   {'plant step':>10}{'fw tick':>9}{'state out':>10}"
              f"{'cmd in':>8}{'(log)':>7}{'batch':>8}{'LCM':>8}{'transport':>10}{'batch w/o plant':>17}"]
     for r in result.values():
         p = r["batch"]["parts_us"]
-        lines.append(f"  {r['scenario']:<16}{r['lcm']['ratio']:>7.1f}x{r['batch']['ratio']:>7.1f}x   "
+        lines.append(f"  {r['scenario']:<16}{r['lcm']['ratio']:>7.1f}x{r['batch']['ratio']:>7.1f}x{r['batch']['ratio_cpu']:>8.1f}x   "
                      f"{p['plant_step']:>10.2f}{p['fw_tick']:>9.2f}{p['state_out']:>10.2f}{p['command_in']:>8.2f}{p['log_write']:>7.2f}"
                      f"{r['batch']['per_tick_us']:>8.2f}{r['lcm']['per_tick_us']:>8.2f}{r['lcm']['transport_us']:>10.2f}"
                      f"{r['batch']['ratio_without_plant']:>16.1f}x")
