@@ -101,14 +101,9 @@ bool firmware_tick(fw_app* a) {
   return true;
 }
 
-// rcs-fw's announcement before its first state (CTRL_CONFIG, CTRL_STATUS).
-void firmware_announce(fw_app* a) {
-  fw_app_publish_config(a);
-  fw_app_publish_status(a);
-}
-
-// rcs-fw's end of a run.
-void firmware_end(fw_app* a) {
+// CTRL_CONFIG and CTRL_STATUS, as rcs-fw publishes them before its first
+// state (once here: it waits for nothing) and at the end of its run.
+void firmware_config_status(fw_app* a) {
   fw_app_publish_config(a);
   fw_app_publish_status(a);
 }
@@ -120,7 +115,7 @@ BatchResult run_batch(fw_app* a, const Options& o, Plant& plant, const VecN& q0,
   Sim s(o, plant, q0, qd0, log);
   fw_lcm_open_sink(&BatchPort::on_firmware_message, &s.port, a->s.model.n, &a->port);
   s.tel.publish_config(0);
-  firmware_announce(a);
+  firmware_config_status(a);
   send_state(s);
   Laps laps{costs != nullptr};
   TickCosts sum;
@@ -153,7 +148,7 @@ BatchResult run_batch(fw_app* a, const Options& o, Plant& plant, const VecN& q0,
   sum.ticks = s.d.k;
   BatchResult r;
   r.sim_code = finish(s, code, why);
-  firmware_end(a);
+  firmware_config_status(a);
   fw_lcm_close();
   r.fw_fault = a->s.data.state == FW_RUN_FAULT;
   r.steps = s.d.k;

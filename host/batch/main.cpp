@@ -4,7 +4,7 @@
 // host/sim/plant_step.hpp); their messages, encoded as over LCM, go into one
 // lcm-logger file, so the run's log is the one the two programs give over LCM.
 // The parts: batch_run (the loop), batch_port (the seam), log_writer.
-#include <cmath>
+#include <cerrno>
 #include <cstdio>
 #include <cstring>
 #include <memory>
