@@ -7,8 +7,9 @@ FW_COMMON_SRCS := $(wildcard firmware/common/*.c)
 FW_COMMON_OBJS := $(patsubst %.c,$(OBJ)/%.o,$(FW_COMMON_SRCS))
 FW_CORE_OBJS := $(patsubst %.c,$(OBJ)/%.o,$(FW_CORE_SRCS))
 FW_APP_OBJS  := $(patsubst %.c,$(OBJ)/%.o,$(FW_APP_SRCS))
-# rcs-fw's own parts (fw_app.h); the rest of firmware/app is shared with rcs-mcu.
-FW_APP_MAIN_OBJS := $(patsubst %,$(OBJ)/firmware/app/%.o,main loops telemetry rt usage)
+# rcs-fw's own parts (fw_app.h; all but main and usage also in rcs-batch,
+# host/batch/rules.mk); the rest of firmware/app is shared with rcs-mcu.
+FW_APP_MAIN_OBJS := $(patsubst %,$(OBJ)/firmware/app/%.o,main args loops telemetry rt usage)
 FW_INC       := -Ifirmware/core -Ifirmware/common -Ifirmware/app
 LIB_FW_CORE  := $(LIB)/librcs_fw_core.a
 
