@@ -15,3 +15,10 @@ $(HOST_BATCH): $(HOST_BATCH_OBJS) $(BATCH_SIM_OBJS) $(BATCH_FW_OBJS) $(HOST_LIB)
 	$(CXX) $(LDFLAGS) $^ $(LCM_LIBS) -lm -o $@
 
 ALL_TARGETS += $(HOST_BATCH)
+
+# make run's scenarios over LCM and in batch, their logs compared
+# (host/tools/batch_compare.py, docs/batch.md).
+.PHONY: batch-compare
+batch-compare: deps
+	@$(MAKE) --no-print-directory all
+	$(PY) host/tools/batch_compare.py $(RUN_SCENARIOS)
