@@ -26,8 +26,9 @@ def main():
     ap.add_argument("--fuzz-seconds", type=int, default=30, help="run time of each fuzz target")
     ap.add_argument("--check", action="store_true",
                     help="the edit-compile-test loop (make check): the unit stage and the closed loops over LCM only")
-    ap.add_argument("--lanes", type=int, choices=(1, 2), default=2 if (os.cpu_count() or 1) >= 2 else 1,
-                    help="pytest processes side by side: 2 runs the VM tests beside the rest (default: 2 on 2+ cores)")
+    ap.add_argument("--lanes", type=int, choices=(1, 2, 3), default=3 if (os.cpu_count() or 1) >= 2 else 1,
+                    help="pytest processes side by side: 2 runs the VM tests beside the rest, 3 spreads them "
+                         "over two processes (default: 3 on 2+ cores)")
     a = ap.parse_args()
     build = (ROOT / a.build) if not Path(a.build).is_absolute() else Path(a.build)
     stages = [x for x in a.stages.split(",") if x]
@@ -36,13 +37,18 @@ def main():
         ap.error(f"unknown stages {sorted(unknown)}")
     passed = failed = 0
     t0 = time.monotonic()
+    # The pytest lanes start first and the gtest binaries run beside them:
+    # the lanes' real-time runs and VM boots leave a core idle at times.
+    lanes = None
+    if "integration" in stages:
+        k = a.k or ("not realtime" if a.check else None)
+        lanes = start_integration(build, k, CHECK_PATHS if a.check else None, a.lanes)
     if "unit" in stages:
         n_pass, n_fail = run_gtests(build)
         passed += n_pass
         failed += n_fail
-    if "integration" in stages:
-        k = a.k or ("not realtime" if a.check else None)
-        n_pass, n_fail = run_integration(build, k, CHECK_PATHS if a.check else None, a.lanes)
+    if lanes is not None:
+        n_pass, n_fail = finish_integration(lanes)
         passed += n_pass
         failed += n_fail
     # After the normal suite, so they do not slow it down.
@@ -64,7 +70,8 @@ def run_gtests(build):
     passed = failed = 0
     for exe in sorted((build / "bin").glob("test_*")):
         print(f"== {exe.name}", flush=True)
-        p = subprocess.run([str(exe)], capture_output=True, text=True)
+        # beside the pytest lanes: at idle priority, out of the real-time runs' way
+        p = subprocess.run([str(exe)], capture_output=True, text=True, preexec_fn=idle_priority)
         m = re.search(r"\[  PASSED  \] (\d+) test", p.stdout)
         f = re.search(r"\[  FAILED  \] (\d+) test", p.stdout)
         n_pass = int(m.group(1)) if m else 0
@@ -77,13 +84,30 @@ def run_gtests(build):
     return passed, failed
 
 
-def run_integration(build, k, paths=None, lanes=1):
-    """pytest over paths; with lanes=2 the VM tests (tests/hil: one TCG guest
-    at a time) run in a second pytest process beside the rest."""
-    paths = list(paths or INTEGRATION_PATHS)
-    groups = [paths]
-    if lanes > 1 and VM_PATHS[0] in paths and len(paths) > 1:
-        groups = [[VM_PATHS[0]], [x for x in paths if x != VM_PATHS[0]]]
+def idle_priority():
+    """SCHED_IDLE for this process and its children: only the CPU nothing else wants."""
+    try:
+        os.sched_setscheduler(0, os.SCHED_IDLE, os.sched_param(0))
+    except (AttributeError, OSError):
+        os.nice(19)
+
+
+def lane_groups(paths, lanes):
+    """The pytest processes: with lanes > 1 the VM test files (one TCG guest
+    each at a time) run beside the rest, spread over lanes - 1 processes."""
+    paths = list(paths)
+    if lanes < 2 or VM_PATHS[0] not in paths or len(paths) < 2:
+        return [paths]
+    vm_files = sorted(str(f.relative_to(ROOT)) for f in (ROOT / VM_PATHS[0]).glob("test_*.py"))
+    vm_groups = [[] for _ in range(min(lanes - 1, len(vm_files)))]
+    for f in sorted(vm_files, key=lambda f: -VM_COST.get(Path(f).name, 1)):   # longest first
+        min(vm_groups, key=lambda g: sum(VM_COST.get(Path(x).name, 1) for x in g)).append(f)
+    return [[x for x in paths if x != VM_PATHS[0]]] + vm_groups
+
+
+def start_integration(build, k, paths=None, lanes=1):
+    """Starts pytest over paths, in lane_groups(paths, lanes) processes."""
+    groups = lane_groups(paths or INTEGRATION_PATHS, lanes)
     print(f"== integration (pytest, {len(groups)} lane{'s' if len(groups) > 1 else ''})", flush=True)
     env = dict(os.environ, RCS_BUILD=str(build), PYTHONDONTWRITEBYTECODE="1")
     procs = []
@@ -94,11 +118,15 @@ def run_integration(build, k, paths=None, lanes=1):
                f"--basetemp={build / 'pytest-tmp' / f'lane{i}'}", *[str(ROOT / x) for x in group]]
         if k:
             cmd += ["-k", k]
-        # the VM lane at nice 10: its lockstep runs wait out a slow tick, while the
-        # real-time runs of the other lane need a core when their deadline comes
-        vm_lane = len(groups) > 1 and group == [VM_PATHS[0]]
+        # the VM lanes at SCHED_IDLE (qemu inherits it): their lockstep runs wait
+        # out a slow tick, while the real-time runs of the first lane need a core
+        # the moment their deadline comes
         procs.append((group, subprocess.Popen(cmd, env=env, stdout=subprocess.PIPE, stderr=subprocess.PIPE,
-                                              text=True, preexec_fn=(lambda: os.nice(10)) if vm_lane else None)))
+                                              text=True, preexec_fn=idle_priority if i > 0 else None)))
+    return procs
+
+
+def finish_integration(procs):
     passed = failed = 0
     for group, p in procs:
         out, err = p.communicate()
@@ -184,6 +212,10 @@ def run_fuzz(build, seconds):
 STAGES = ("unit", "integration", "asan", "fuzz")
 INTEGRATION_PATHS = ("tests/integration", "tests/hil", "tests/mcu")
 VM_PATHS = ("tests/hil",)
+# Rough seconds of each VM test file, to balance the VM lanes (the fault
+# matrix boots one VM per robot; the rest one or two each).
+VM_COST = {"test_hil_fault_matrix.py": 360, "test_hil_can_faults.py": 180, "test_hil_closed_loop.py": 130,
+           "test_vm_smoke.py": 30}
 # make check: the closed loops of the three robots over LCM in lockstep (no VM, no real-time run).
 CHECK_PATHS = ("tests/integration/test_arm2_closed_loop.py", "tests/integration/test_puma_closed_loop.py",
                "tests/integration/test_tendon_closed_loop.py")

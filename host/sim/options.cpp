@@ -24,6 +24,8 @@ const char kHelp[] =
     "  --friction toolbox|viscous|none   serial arms: drive friction of the plant (default toolbox:\n"
     "                            G^2 B qd + |G| Tc, Coulomb smoothed by tanh(qd / --coulomb-smoothing))\n"
     "  --coulomb-smoothing V     rad/s (default 0.01)\n"
+    "  --friction-scale S[,S..]  serial arms: the drive friction (viscous and Coulomb) times S, one\n"
+    "                            value for every joint or one per joint (Monte Carlo; default 1)\n"
     "  --pulley-radius R         tendon robot: the pulley radius, m (default: the robot file's)\n"
     "  --disturbance AMP,OMEGA   d_i(t) = AMP sin(OMEGA t) rad/s^2 on each joint (default 0,0)\n"
     "  --q0 A,B,..               initial joint angles, rad\n"
@@ -141,6 +143,10 @@ bool parse_sensor_option(const std::string& opt, const std::string& val, Options
     for (double x : v)
       if (x < 0) throw UsageError(opt + " values must be >= 0");
     (opt == "--viscous" ? o->plant.viscous : o->plant.coulomb) = v;
+  } else if (opt == "--friction-scale") {
+    o->plant.friction_scale = parse_list(opt, val);
+    for (double x : o->plant.friction_scale)
+      if (!(x >= 0 && x <= 100)) throw UsageError("--friction-scale values must be in [0, 100]");
   } else if (opt == "--spring-stiffness") {
     o->plant.spring_stiffness = parse_double(opt, val);
     if (!(o->plant.spring_stiffness > 0)) throw UsageError("--spring-stiffness must be > 0");
@@ -251,7 +257,7 @@ bool parse_args(int argc, char** argv, Options* o) {
                                              "--pulley-radius", "--transport", "--iface", "--can", "--dbc",
                                              // sensor model and friction overrides
                                              "--encoder-counts", "--q-noise-rad", "--qd-noise-rad-s",
-                                             "--tau-noise-nm", "--seed", "--viscous", "--coulomb",
+                                             "--tau-noise-nm", "--seed", "--viscous", "--coulomb", "--friction-scale",
                                              "--spring-stiffness", "--pivot-viscous",
                                              "--stribeck", "--stribeck-vel",
                                              // fault injection (faults.hpp)

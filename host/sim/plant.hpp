@@ -33,6 +33,7 @@ struct PlantOptions {
   double dist_amp = 0, dist_omega = 0;               // d_i(t) = amp sin(omega t), rad/s^2
   std::string friction = "toolbox";                  // serial: toolbox | viscous | none
   double coulomb_smoothing = 0.01;                   // serial: rad/s, see SerialPlant
+  std::vector<double> friction_scale;                // serial: drive friction x s_j (1 value or n; empty: 1)
   double pulley_radius = NAN;                        // tendon robot: NAN keeps the robot file's r
   // Friction and stiffness overrides for identification runs (empty / NAN: the robot file's).
   std::vector<double> viscous, coulomb;              // arm2: N m s/rad, N m (1 value or 2)
@@ -183,6 +184,12 @@ class SerialPlant : public Plant {
     if (o.friction != "toolbox" && o.friction != "viscous" && o.friction != "none")
       throw std::invalid_argument("--friction must be toolbox, viscous or none, not '" + o.friction + "'");
     if (!(o.coulomb_smoothing > 0)) throw std::invalid_argument("--coulomb-smoothing must be > 0");
+    const std::size_t ns = o.friction_scale.size();
+    if (ns != 0 && ns != 1 && ns != static_cast<std::size_t>(m_.n))
+      throw OptionError("--friction-scale takes 1 or " + std::to_string(m_.n) + " values, not " + std::to_string(ns));
+    scale_ = VecN::Ones(m_.n);
+    for (int j = 0; j < m_.n; ++j)
+      if (ns) scale_(j) = o.friction_scale[ns == 1 ? 0 : static_cast<std::size_t>(j)];
     payload_ = std::isnan(o.payload_mass) ? 0.0 : o.payload_mass;
     last_link_ = m_.links[m_.n - 1];
     add_point_mass(&m_.links[m_.n - 1], payload_, o.payload_com);
@@ -212,6 +219,7 @@ class SerialPlant : public Plant {
         const double s = std::tanh(qd(j) / o_.coulomb_smoothing);
         f(j) += s > 0 ? s * l.Tc_pos_link : -s * l.Tc_neg_link;
       }
+      f(j) *= scale_(j);
     }
     rcs::DynOptions opt;
     opt.motor_inertia = true;
@@ -228,6 +236,7 @@ class SerialPlant : public Plant {
     p->emplace_back("friction_toolbox", o_.friction == "toolbox" ? 1 : 0);
     p->emplace_back("friction_viscous", o_.friction != "none" ? 1 : 0);
     p->emplace_back("coulomb_smoothing_rad_s", o_.coulomb_smoothing);
+    for (int j = 0; j < m_.n; ++j) p->emplace_back("friction_scale_" + std::to_string(j + 1), scale_(j));
     p->emplace_back("disturbance_amp_rad_s2", o_.dist_amp);
     p->emplace_back("disturbance_omega_rad_s", o_.dist_omega);
     for (int j = 0; j < m_.n; ++j) p->emplace_back("mass_kg_" + std::to_string(j + 1), m_.links[j].m);
@@ -244,6 +253,7 @@ class SerialPlant : public Plant {
   bool from_xy(double, double, bool, VecN*) const override { return false; }
 
  private:
+  VecN scale_;                 // --friction-scale per joint
   rcs::SerialLink m_;
   rcs::SerialLinkData d_;
   PlantOptions o_;
@@ -316,6 +326,8 @@ inline std::unique_ptr<Plant> make_plant(const std::string& path, const PlantOpt
   const std::string model = file.has("model") ? file.string("model") : "";
   if ((!o.stribeck_static.empty() || !o.stribeck_vel.empty()) && model != "planar2r")
     throw OptionError("--stribeck/--stribeck-vel are the 2-link arm's");
+  if (!o.friction_scale.empty() && model != "serial_dh")
+    throw OptionError("--friction-scale is the serial arms' (the 2-link arm takes --viscous/--coulomb)");
   if ((!o.viscous.empty() || !o.coulomb.empty()) && model != "planar2r")
     throw OptionError("--viscous/--coulomb are the 2-link arm's (a serial arm takes --friction)");
   if ((!std::isnan(o.spring_stiffness) || !std::isnan(o.pivot_viscous)) && model != "xjoint")

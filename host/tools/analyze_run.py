@@ -299,6 +299,17 @@ def _params(msg):
 
 # ---------------------------------------------------------------- analysis
 
+def _layer_ratio(seqs, t, setpoints, params, nj, settle_s):
+    """SMC: max over t >= settle_s and the joints of |S_j| / Phi_j (<= 1: the
+    run stays inside the sliding layer); None for a law without a layer."""
+    phi = [params.get(f"Phi_{j + 1}") for j in range(nj)]
+    if not all(p and p > 0 for p in phi):
+        return None
+    s = np.array([np.abs(setpoints[k].s[:nj]) / phi if k in setpoints else [math.nan] * nj for k, tk
+                  in zip(seqs, t) if tk >= settle_s], float)
+    return float(np.nanmax(s)) if s.size and not np.all(np.isnan(s)) else None
+
+
 def analyze_log(path, gen_dir=None, *, strict=True, progress=None, keep_series=False, settle_s=None):
     """Figures and facts of one run log as a JSON-able dict (after json_safe):
     per-joint lists for the figures, None where a figure cannot be computed.
@@ -394,6 +405,7 @@ def analyze_log(path, gen_dir=None, *, strict=True, progress=None, keep_series=F
         "hf_power_ratio_all_joints": hf_power_ratio_all(t[late], u[late]) if len(t[late]) else None,
         "du_sign_changes_per_s": _per_joint(du_sign_changes_per_s, t[late], u[late]),
         "max_abs_u": _nan_stat(lambda c: np.max(np.abs(c)), u),
+        "max_abs_s_over_phi": _layer_ratio(seqs, t, setpoints, params, nj, settle_s),
         "safe_mode_commands": sum(1 for c in msgs["ARM_COMMAND"] if c.mode != 0),   # fault reaction
         "final_state": status.state_name if status else None,
         "fault_reason": status.fault_reason if status else None,

@@ -179,7 +179,8 @@ def vm_files(scn, opts, out):
     script = out / "scenario.sh"
     script.write_text(vm_script(scn, opts["can"]))
     build = Path(opts["build"])
-    timeout = int(60 + 40 * (scn.duration_s or 4.0))
+    # generous: under TCG on a loaded machine a lockstep second takes up to ~50 s
+    timeout = int(120 + 80 * (scn.duration_s or 4.0))
     cmd = [str(VM), "run", "--payload", str(VM_PAYLOAD)]
     for prog in ("rcs-fw", "rcs-sim", "rcs-logger"):
         cmd += ["--bin", str(build / "bin" / prog)]

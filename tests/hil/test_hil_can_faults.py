@@ -62,8 +62,8 @@ def vm(tmp_path_factory):
            "--file", f"{BUILD / 'lib/heap_probe.so'}:/hil/heap_probe.so",
            "--file", f"{ROOT / 'host/robots'}:/hil/host/robots",
            "--file", f"{ROOT / 'firmware/can/rcs.dbc'}:/hil/rcs.dbc", "--file", f"{d / 'scenario.sh'}:/hil/scenario.sh",
-           "--timeout", "200", "--smp", "2"]
-    p = subprocess.run(cmd, capture_output=True, text=True, env=ENV, timeout=300)
+           "--timeout", "600", "--smp", "2"]
+    p = subprocess.run(cmd, capture_output=True, text=True, env=ENV, timeout=700)
     assert p.returncode == 0, p.stdout[-3000:] + p.stderr[-3000:]
     out = p.stdout
     r = {"out": out}

@@ -25,7 +25,7 @@ def run_in_vm(tmp_path, name, robot):
     out = tmp_path / name
     p = subprocess.run([str(BUILD / "bin/rcs-run"), name, "--vm", "--no-plots", "--out", str(out),
                         "--set", f"plant.substeps={CAN_SUBSTEPS[robot]}"],
-                       capture_output=True, text=True, env=ENV, timeout=400)
+                       capture_output=True, text=True, env=ENV, timeout=900)
     assert p.returncode == 0, p.stdout[-3000:] + p.stderr[-3000:]
     assert (out / "run.lcmlog").exists(), "no log came back from the VM:\n" + p.stdout[-2000:]
     return out
@@ -82,8 +82,19 @@ def test_pi_sat_over_vcan_matches_its_lcm_run(tmp_path):
         if ev.channel == "ARM_TRUTH":
             m = arm_state_t.decode(ev.data)
             truth[m.seq] = m
-    assert len(frames["state"]) >= 4000 and len(frames["command"]) >= 3990
-    for i, v in enumerate(frames["state"][:4001]):
+    # A lockstep state not answered within 200 ms of wall time is sent again
+    # (rcs-sim counts it as late): the same frame, counter and all, twice on the bus.
+    states, resent = [], 0
+    for v in frames["state"]:
+        if states and v["COUNTER"] == states[-1]["COUNTER"]:
+            assert all(v[k] == states[-1][k] for k in v if k != "frame"), ("a resend differs", v, states[-1])
+            resent += 1
+        else:
+            states.append(v)
+    late = re.search(r"late=(\d+)", (out / "sim_stderr.txt").read_text())
+    assert late and resent == int(late.group(1)), (resent, late and late.group(0))
+    assert len(states) >= 4000 and len(frames["command"]) >= 3990
+    for i, v in enumerate(states[:4001]):
         t = truth[i]
         assert v["COUNTER"] == i % 65536          # STATE_FD: a 16-bit counter
         for j in range(2):

@@ -72,8 +72,8 @@ def vm(tmp_path_factory):
                "--bin", str(BUILD / "bin/rcs-fw"), "--bin", str(BUILD / "bin/rcs-sim"),
                "--bin", str(BUILD / "bin/rcs-logger"), "--file", f"{ROOT / 'host/robots'}:/hil/host/robots",
                "--file", f"{ROOT / 'firmware/can/rcs.dbc'}:/hil/rcs.dbc", "--file", f"{d / 'cells.sh'}:/hil/cells.sh",
-               "--timeout", "400", "--smp", "2"]
-        p = subprocess.run(cmd, capture_output=True, text=True, env=ENV, timeout=500)
+               "--timeout", "900", "--smp", "2"]
+        p = subprocess.run(cmd, capture_output=True, text=True, env=ENV, timeout=1000)
         (d / "vm_stdout.txt").write_text(p.stdout)
         assert p.returncode == 0 and "MATRIX-DONE" in p.stdout, p.stdout[-3000:] + p.stderr[-3000:]
         cells = {}
