@@ -22,6 +22,16 @@ def margin(k, phi, lam=LAMBDA_MAX, ts=TS_S):
     return ts * k * lam / phi
 
 
+def fault_reason(row, folder):
+    """The row's fault reason: its column, or the case's summary.json."""
+    if row.get("fault_reason"):
+        return row["fault_reason"]
+    f = Path(folder) / "cases" / row["id"] / "summary.json"
+    if f.exists():
+        return (json.loads(f.read_text()).get("analysis") or {}).get("fault_reason") or ""
+    return ""
+
+
 def read_cases(table):
     """The rows of campaign.csv as dicts with K, Phi, controller and the figures."""
     cases = []
@@ -34,6 +44,7 @@ def read_cases(table):
             hf = row.get("hf_power_ratio_all_joints", "")
             cases.append({"id": row["id"], "status": row["status"], "controller": o["firmware.controller"],
                           "K": float(o["firmware.gain"]), "Phi": phi, "final_state": row.get("final_state", ""),
+                          "fault_reason": fault_reason(row, Path(table).parent) if row["status"] == "fault" else "",
                           "hf_share": float(hf) if hf not in ("", "nan") else math.nan,
                           "max_abs_e": max(e) if e else math.nan})
     return cases
@@ -41,10 +52,16 @@ def read_cases(table):
 
 def classify(c):
     """'chatters' or 'smooth' by the HF power share of u, None when the case
-    did not run. A fault is reported beside it: a K too small for the
-    disturbance lets e grow smoothly to the error limit, which is not the
-    sampled-data instability the line predicts."""
-    if c["status"] not in ("ok", "fault") or math.isnan(c["hf_share"]):
+    did not run. A torque_limit fault is the chattering u growing past the
+    drive's limit (its u after the fault is the safe ramp, no HF): chatters.
+    Other faults are reported beside: a K too small for the disturbance lets
+    e drift smoothly to a joint limit, which is not the sampled-data
+    instability the line predicts."""
+    if c["status"] not in ("ok", "fault"):
+        return None
+    if faulted(c) and c["fault_reason"] == "torque_limit":
+        return "chatters"
+    if math.isnan(c["hf_share"]):
         return None
     return "chatters" if c["hf_share"] > CHATTER_SHARE else "smooth"
 
