@@ -118,6 +118,23 @@ int fw_pf_parse(fw_pf *pf, const char *path, const char *text, size_t len, char 
     return 0;
 }
 
+int fw_pf_over(fw_pf *base, const fw_pf *over, char *err, size_t errlen)
+{
+    for (int i = 0; i < over->count; ++i) {
+        const fw_pf_entry *o = &over->e[i];
+        if (!strcmp(o->key, "extends")) continue;
+        int j = 0;
+        while (j < base->count && strcmp(base->e[j].key, o->key)) ++j;
+        if (j == base->count) {
+            if (base->count >= FW_PF_MAX_ENTRIES) return fail(err, errlen, over->path, o->line, "too many keys with its base file", NULL);
+            ++base->count;
+        }
+        base->e[j] = *o;
+    }
+    snprintf(base->path, sizeof base->path, "%s", over->path);
+    return 0;
+}
+
 const fw_pf_entry *fw_pf_find(fw_pf *pf, const char *key)
 {
     for (int i = 0; i < pf->count; ++i)

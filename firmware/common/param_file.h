@@ -31,8 +31,13 @@ typedef struct {
 
 /* Parse text; on error returns -1 with "path:line: reason" in err. */
 int fw_pf_parse(fw_pf *pf, const char *path, const char *text, size_t len, char *err, size_t errlen);
-/* Read and parse a file (read(2) into a static buffer). */
+/* Read and parse a file (read(2) into a static buffer). A file with
+ * `extends = NAME` starts from the sibling file NAME (same suffix), whose keys
+ * its own replace; one level: the base extends nothing. */
 int fw_pf_load(fw_pf *pf, const char *path, char *err, size_t errlen);
+/* over's keys (but `extends`) replace or join base's; base takes over's path.
+ * Inherited keys keep their line numbers in the base file. */
+int fw_pf_over(fw_pf *base, const fw_pf *over, char *err, size_t errlen);
 
 const fw_pf_entry *fw_pf_find(fw_pf *pf, const char *key);   /* marks it used */
 /* Typed getters: 0 on success, -1 with a message naming the key otherwise. */

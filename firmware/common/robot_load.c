@@ -236,6 +236,11 @@ int fw_robot_parse(const char *name, const char *text, size_t len, fw_model *m, 
     return fw_robot_from_pf(&g_robot_pf, m, err, errlen);
 }
 
+fw_pf *fw_robot_file(void)
+{
+    return &g_robot_pf;
+}
+
 int fw_robot_pose(const char *name, int n, double *q)
 {
     char key[FW_PF_KEY_LEN], err[128];

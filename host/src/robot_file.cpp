@@ -79,6 +79,7 @@ RobotFile RobotFile::parse(const std::string& text, const std::string& name) {
 
     Entry e;
     e.line = lineno;
+    e.file = name;
     if (val[0] == '[') {
       if (val.back() != ']') fail(name, lineno, "list for '" + key + "' lacks a closing ']'");
       const std::string inner = val.substr(1, val.size() - 2);
@@ -109,7 +110,19 @@ RobotFile RobotFile::parse(const std::string& text, const std::string& name) {
 }
 
 std::string RobotFile::where(const std::string& key) const {
-  return path_ + ":" + std::to_string(get(key).line);
+  const Entry& e = get(key);
+  return e.file + ":" + std::to_string(e.line);
+}
+
+RobotFile RobotFile::over(const RobotFile& base) const {
+  RobotFile f = base;
+  f.path_ = path_;
+  for (const std::string& k : keys_) {
+    if (k == "extends") continue;
+    if (!f.entries_.count(k)) f.keys_.push_back(k);
+    f.entries_[k] = entries_.at(k);
+  }
+  return f;
 }
 
 const RobotFile::Entry& RobotFile::get(const std::string& key) const {
@@ -120,31 +133,47 @@ const RobotFile::Entry& RobotFile::get(const std::string& key) const {
 
 double RobotFile::number(const std::string& key) const {
   const Entry& e = get(key);
-  if (e.kind != Kind::Number) fail(path_, e.line, "'" + key + "' must be a single number");
+  if (e.kind != Kind::Number) fail(e.file, e.line, "'" + key + "' must be a single number");
   return e.num;
 }
 
 std::vector<double> RobotFile::vector(const std::string& key, std::size_t expected_size) const {
   const Entry& e = get(key);
-  if (e.kind != Kind::Vector) fail(path_, e.line, "'" + key + "' must be a list [..] of numbers");
+  if (e.kind != Kind::Vector) fail(e.file, e.line, "'" + key + "' must be a list [..] of numbers");
   if (e.vec.size() != expected_size)
-    fail(path_, e.line, "'" + key + "' must have " + std::to_string(expected_size) + " values, got " +
+    fail(e.file, e.line, "'" + key + "' must have " + std::to_string(expected_size) + " values, got " +
                             std::to_string(e.vec.size()));
   return e.vec;
 }
 
 const std::string& RobotFile::string(const std::string& key) const {
   const Entry& e = get(key);
-  if (e.kind != Kind::String) fail(path_, e.line, "'" + key + "' must be a bare word");
+  if (e.kind != Kind::String) fail(e.file, e.line, "'" + key + "' must be a bare word");
   return e.str;
 }
 
-RobotFile load_robot_file(const std::string& path) {
+namespace {
+
+RobotFile read_robot_file(const std::string& path) {
   std::ifstream in(path);
   if (!in) throw std::runtime_error(path + ": cannot open: " + std::strerror(errno));
   std::ostringstream ss;
   ss << in.rdbuf();
   return RobotFile::parse(ss.str(), path);
+}
+
+}  // namespace
+
+RobotFile load_robot_file(const std::string& path) {
+  RobotFile f = read_robot_file(path);
+  if (!f.has("extends")) return f;
+  const std::string& name = f.string("extends");
+  if (name.find('/') != std::string::npos) fail(path, f.line("extends"), "extends names a robot file of this folder, not a path");
+  const std::size_t slash = path.rfind('/');
+  const std::string dir = slash == std::string::npos ? "" : path.substr(0, slash + 1);
+  const RobotFile base = read_robot_file(dir + name + ".robot");
+  if (base.has("extends")) fail(base.path(), base.line("extends"), "a base robot file extends nothing (one level)");
+  return f.over(base);
 }
 
 }  // namespace rcs

@@ -231,7 +231,7 @@ def run_vm(scn, opts, out):
 def analyse(scn, log, out, plots=True):
     """(summary dict, printable text) of the run's log; plots into out/plots."""
     import analyze_run
-    if scn.robot == "xjoint2":
+    if scn.robot.startswith("xjoint"):   # xjoint2 and the xjointN files that extend it
         r = analyze_run.analyze_tendon_log(str(log), keep_series=plots)
         text = (f"{scn.name}: {r['controller']} of {r.get('output') or '-'}: {r['outcome']}, max abs e "
                 f"{r['max_abs_e_deg']:.3g} deg, tensions {r['min_tension_n']:.1f} .. {r['max_tension_n']:.1f} N, "

@@ -126,6 +126,71 @@ TEST(FwXJoint, LoaderReadsTheRobotFileLikeTheHost)
     EXPECT_EQ(x.step_steady_deg[1], 12.4);
 }
 
+// xjoint3..6.robot: `extends = xjoint2` with their own robot and num_joints.
+// Both loaders must give xjoint2's parameters with n from the extending file.
+TEST(FwXJoint, TheNJointFilesExtendXJoint2InBothLoaders)
+{
+    fw_model base;
+    char err[512];
+    ASSERT_EQ(0, fw_robot_load(kRobot, &base, err, sizeof err)) << err;
+    const fw_xjoint_model &b = base.u.xjoint;
+    for (int n = 3; n <= 6; ++n) {
+        const std::string path = RCS_ROOT "/host/robots/xjoint" + std::to_string(n) + ".robot";
+        fw_model f;
+        ASSERT_EQ(0, fw_robot_load(path.c_str(), &f, err, sizeof err)) << err;
+        const rcs::XJointRobot h = rcs::load_xjoint_file(path);
+        const fw_xjoint_model &x = f.u.xjoint;
+        EXPECT_EQ(std::string(f.name), "xjoint" + std::to_string(n));
+        EXPECT_EQ(h.name, "xjoint" + std::to_string(n));
+        EXPECT_EQ(f.n, n);
+        EXPECT_EQ(x.n, n);
+        EXPECT_EQ(h.n, n);
+        const double fw[] = {x.b_m, x.L_m, x.r_m, x.m_top_kg, x.m_diag_kg, x.k_n_m, x.l0_m, x.fv_nms_rad, x.gravity_m_s2,
+                             x.step_after_n[0], x.step_steady_deg[1]};
+        const double fw2[] = {b.b_m, b.L_m, b.r_m, b.m_top_kg, b.m_diag_kg, b.k_n_m, b.l0_m, b.fv_nms_rad, b.gravity_m_s2,
+                              b.step_after_n[0], b.step_steady_deg[1]};
+        const double host[] = {h.b, h.L, h.r, h.m_top, h.m_diag, h.k, h.l0, h.fv, h.gravity, h.step_after(0),
+                               h.step_steady_deg(1)};
+        for (size_t i = 0; i < sizeof fw / sizeof fw[0]; ++i) {
+            EXPECT_EQ(fw[i], fw2[i]) << n << " " << i;
+            EXPECT_EQ(host[i], fw2[i]) << n << " " << i;
+        }
+    }
+}
+
+TEST(FwXJoint, ExtendsIsOneLevelAndNamesASibling)
+{
+    const std::string dir = ::testing::TempDir();
+    auto write = [&](const std::string &name, const std::string &text) {
+        FILE *fp = std::fopen((dir + name).c_str(), "wb");
+        ASSERT_NE(fp, nullptr);
+        std::fputs(text.c_str(), fp);
+        std::fclose(fp);
+    };
+    write("xj_mid.robot", "extends = xjoint2\nrobot = xj_mid\n");
+    write("xj_top.robot", "extends = xj_mid\nrobot = xj_top\n");
+    write("xj_path.robot", "extends = sub/xjoint2\nrobot = xj_path\n");
+    write("xj_none.robot", "extends = xj_nosuch\nrobot = xj_none\n");
+    fw_model f;
+    char err[512];
+    struct {
+        const char *file, *why, *host_why;
+    } cases[] = {{"xj_top.robot", "extends nothing", "extends nothing"},
+                 {"xj_path.robot", "no '/'", "not a path"},
+                 {"xj_none.robot", "cannot open", "cannot open"}};
+    for (const auto &c : cases) {
+        const std::string path = dir + c.file;
+        EXPECT_EQ(-1, fw_robot_load(path.c_str(), &f, err, sizeof err)) << c.file;
+        EXPECT_NE(std::strstr(err, c.why), nullptr) << err;
+        try {
+            rcs::load_xjoint_file(path);
+            ADD_FAILURE() << c.file << ": the host loaded it";
+        } catch (const std::exception &e) {
+            EXPECT_NE(std::string(e.what()).find(c.host_why), std::string::npos) << e.what();
+        }
+    }
+}
+
 // The robot file with `edit` applied (a line replaced, appended or removed).
 int load_text(const std::string &text, fw_model *f, char *err, size_t errlen)
 {

@@ -2,6 +2,9 @@
 //   key = value        value: a number (strtod, whole token) or a bare word
 //   key = [v1, v2]     a list of numbers
 //   # comment          to the end of the line
+//   extends = NAME     (load_robot_file) start from the sibling file NAME.robot:
+//                      its keys, then this file's, which replace them (one
+//                      level: the base file extends nothing)
 // Syntax errors and duplicate keys throw std::runtime_error("file:line: why").
 // Which keys are allowed is the model loader's business (load_arm2).
 #pragma once
@@ -21,6 +24,7 @@ class RobotFile {
     std::string str;
     std::vector<double> vec;
     int line = 0;
+    std::string file;   // where it was written (a base file's keys keep theirs)
   };
 
   // Parses text; `name` is used in messages (the file path).
@@ -31,6 +35,8 @@ class RobotFile {
   const std::vector<std::string>& keys() const { return keys_; }  // file order
   int line(const std::string& key) const { return get(key).line; }
   std::string where(const std::string& key) const;  // "file:line"
+  // This file's keys over base's (`extends`): base's order, then new keys.
+  RobotFile over(const RobotFile& base) const;
 
   // Typed accessors; a missing key or a value of the wrong kind/length throws
   // with file:line.

@@ -1,0 +1,6 @@
+# The tendon robot of xjoint2.robot (its parameters, one source) with 3 X-joints
+# in series: the tendon paper's Section 6 for n = 3. Keys given here replace
+# the base file's.
+extends = xjoint2
+robot = xjoint3
+num_joints = 3
