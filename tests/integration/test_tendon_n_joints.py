@@ -8,8 +8,7 @@ move, for each n:
 The error bound is 10 deg here, five times the worst tracking error: at the
 scenario's 30 deg the n = 4 alpha_1 loop sits at about 22 deg of error with the
 tension saturation on and off (3,343 of the 4,000 ticks of a 4 s run, never 50
-in a row) and
-does not fault in 10 s (docs/tendon.md).
+in a row) and does not fault in 10 s (docs/tendon.md).
 The verdict is cross-checked against the linearization of the host's model
 (`rcs-tendon zeros`, eqs. 10-11), written apart from the firmware's model: the
 output whose zeros have a positive real part is the one that diverges."""
