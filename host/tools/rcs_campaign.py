@@ -607,8 +607,12 @@ def main(argv=None):
         cases = expand(path, spec)
         scn = check_cases(path, spec, cases)
         if opts.list:
-            for c in cases:
-                print(json.dumps(c, sort_keys=True))
+            try:
+                for c in cases:
+                    print(json.dumps(c, sort_keys=True))
+                sys.stdout.flush()
+            except BrokenPipeError:   # `--list | head`: the reader has what it wanted
+                os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
             return EXIT_OK
         runner = runner_command(opts)
         transport = choose_transport(path, spec, opts, runner)
