@@ -90,7 +90,7 @@ def markdown(summary):
              "|---|---|---|---|---|---|---|---|"]
     for name, s in summary.items():
         e = s["max_abs_e_rad"]
-        layer = (f"{s['layer']['inside']} of {s['layer']['runs']} (max |S|/Phi {s['layer']['max_ratio']:.2f})"
+        layer = (f"{s['layer']['inside']} of {s['layer']['runs']} (max S/Phi {s["layer"]["max_ratio"]:.2f})"
                  if "layer" in s else "(no layer)")
         lines.append(f"| {name} | {s['ran']} | {s['faults']} ({s['fault_share']:.1%}) | {e['median']:.3g} | "
                      f"{e['p90']:.3g} | {e['p99']:.3g} | {e['max']:.3g} | {layer} |")
@@ -99,13 +99,15 @@ def markdown(summary):
 
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    ap.add_argument("--smc", required=True, help="output folder of rcs-campaign puma560_robustness_smc")
-    ap.add_argument("--ctc", required=True, help="output folder of rcs-campaign puma560_robustness_ctc")
+    ap.add_argument("--smc", help="output folder of rcs-campaign puma560_robustness_smc")
+    ap.add_argument("--ctc", help="output folder of rcs-campaign puma560_robustness_ctc")
     ap.add_argument("--png", default="puma560_robustness.png", help="figure (default: %(default)s)")
     ap.add_argument("--json", default="puma560_robustness.json", help="summary (default: %(default)s)")
     a = ap.parse_args(argv)
+    if not (a.smc or a.ctc):
+        ap.error("give --smc FOLDER and/or --ctc FOLDER")
     try:
-        data = {"SMC-PI": read(a.smc), "computed torque": read(a.ctc)}
+        data = {name: read(folder) for name, folder in (("SMC-PI", a.smc), ("computed torque", a.ctc)) if folder}
     except (FileNotFoundError, KeyError, ValueError, json.JSONDecodeError) as e:
         print(f"puma_robustness: {e}", file=sys.stderr)
         return 2
