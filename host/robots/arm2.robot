@@ -37,3 +37,8 @@ tau_max_nm = [50, 50]
 qd_max_rad_s = [20, 20]
 q_min_rad = [-3.1416, -3.1416]
 q_max_rad = [3.1416, 3.1416]
+
+# The simulator's RK4 steps per 1 ms period (rcs-sim, docs/integrator.md): the
+# smooth laws' figures stay within 1e-9 rad of ten at one step, but the sgn
+# law's and the paper gain's chattering ones move by more at any count.
+sim_substeps = 10

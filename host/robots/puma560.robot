@@ -50,3 +50,7 @@ qd_max_rad_s = [4, 4, 4, 8, 8, 8]
 # flange). The nominal model carries no payload.
 payload_mass_max_kg = 2.5
 payload_com_m = [0, 0, 0]
+
+# The simulator's RK4 steps per 1 ms period (rcs-sim, docs/integrator.md): two
+# keep the figures of `make run` within 1e-9 rad of those at ten.
+sim_substeps = 2

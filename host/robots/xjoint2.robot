@@ -49,3 +49,7 @@ gravity_m_s2 = 0
 step_tension_before_n = [10, 10]
 step_tension_after_n = [20, 10]
 step_steady_state_deg = [14.0, 12.4]
+
+# The simulator's RK4 steps per 1 ms period (rcs-sim, docs/integrator.md): the
+# stiffest robot; no count below ten keeps the figures within 1e-9 rad of ten.
+sim_substeps = 10

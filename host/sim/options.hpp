@@ -26,7 +26,7 @@ struct Options {
   std::vector<double> q0, qd0, xy{0.0, 0.3};
   double duration = 4.0, wait_ready = 10.0;
   bool realtime = false, quiet = false;
-  int substeps = 10;
+  int substeps = 0;            // 0: the robot file's sim_substeps (run_substeps)
   long period_us = 1000;
 };
 

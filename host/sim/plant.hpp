@@ -70,7 +70,22 @@ class Plant {
   // False if the plant has none.
   virtual bool set_payload(double /*kg*/) { return false; }
   virtual double payload_kg() const { return NAN; }
+  // The robot file's sim_substeps: RK4 steps per period unless --substeps says.
+  int sim_substeps() const { return sim_substeps_; }
+  void set_sim_substeps(int n) { sim_substeps_ = n; }
+
+ private:
+  int sim_substeps_ = 10;
 };
+
+// sim_substeps of a robot file (default 10): chosen per robot in docs/integrator.md.
+inline int robot_sim_substeps(const rcs::RobotFile& file) {
+  if (!file.has("sim_substeps")) return 10;
+  const double v = file.number("sim_substeps");
+  if (v != std::floor(v) || v < 1 || v > 100000)
+    throw std::runtime_error(file.where("sim_substeps") + ": 'sim_substeps' must be a whole number in [1, 100000]");
+  return static_cast<int>(v);
+}
 
 inline double disturbance(const PlantOptions& o, double t) { return o.dist_amp * std::sin(o.dist_omega * t); }
 
@@ -320,10 +335,13 @@ inline std::unique_ptr<Plant> make_plant(const std::string& path, const PlantOpt
     throw OptionError("--viscous/--coulomb are the 2-link arm's (a serial arm takes --friction)");
   if ((!std::isnan(o.spring_stiffness) || !std::isnan(o.pivot_viscous)) && model != "xjoint")
     throw OptionError("--spring-stiffness/--pivot-viscous are the tendon robot's");
-  if (model == "planar2r") return std::make_unique<Arm2Plant>(file, o);
-  if (model == "serial_dh") return std::make_unique<SerialPlant>(file, o);
-  if (model == "xjoint") return std::make_unique<TendonPlant>(file, o);
-  throw std::runtime_error(path + ": model '" + model + "' has no plant (planar2r, serial_dh or xjoint)");
+  std::unique_ptr<Plant> plant;
+  if (model == "planar2r") plant = std::make_unique<Arm2Plant>(file, o);
+  else if (model == "serial_dh") plant = std::make_unique<SerialPlant>(file, o);
+  else if (model == "xjoint") plant = std::make_unique<TendonPlant>(file, o);
+  else throw std::runtime_error(path + ": model '" + model + "' has no plant (planar2r, serial_dh or xjoint)");
+  plant->set_sim_substeps(robot_sim_substeps(file));
+  return plant;
 }
 
 // ---- Sensor model (identification logs): what ARM_STATE reports; ARM_TRUTH stays exact.

@@ -6,6 +6,8 @@
 
 namespace rcs_sim {
 
+int run_substeps(const Options& o, const Plant& plant) { return o.substeps > 0 ? o.substeps : plant.sim_substeps(); }
+
 SimModel make_sim_model(const Options& o, const Plant& plant) {
   SimModel m;
   m.n = plant.n();
@@ -13,7 +15,7 @@ SimModel make_sim_model(const Options& o, const Plant& plant) {
   m.n_steps = static_cast<int64_t>(std::ceil(o.duration * 1e6 / o.period_us - 1e-9));
   m.period_us = o.period_us;
   m.dt_s = o.period_us * 1e-6;
-  m.substeps = o.substeps;
+  m.substeps = run_substeps(o, plant);
   m.payload_step_kg = o.faults.payload_step_kg;
   return m;
 }

@@ -31,6 +31,9 @@ struct SimData {
   rcs::VecN q_sensed, qd_sensed, tau_sensed;
 };
 
+// RK4 steps per period: --substeps, else the robot file's sim_substeps.
+int run_substeps(const Options& o, const Plant& plant);
+
 SimModel make_sim_model(const Options& o, const Plant& plant);
 SimData make_sim_data(const SimModel& m, const rcs::VecN& q0, const rcs::VecN& qd0);
 

@@ -114,7 +114,7 @@ void Telemetry::build_config(const Options& o, const SensorModel& sensor, const 
   plant_.describe(&params);
   sensor.describe(&params);
   for (const auto& kv : params) add(kv.first, kv.second);
-  add("substeps", o.substeps);
+  add("substeps", run_substeps(o, plant_));
   add("period_us", static_cast<double>(o.period_us));
   add("duration_s", o.duration);
   add("clock_realtime", o.realtime ? 1 : 0);

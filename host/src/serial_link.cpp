@@ -147,12 +147,13 @@ SerialLink load_serial_link(const RobotFile& f, const LoadOptions& opt) {
     bool ok = k.rfind("pose_", 0) == 0 && k.size() > 5;
     for (const char* r : kRequired) ok = ok || k == r;
     for (const char* r : kOptional) ok = ok || k == r;
+    ok = ok || is_simulator_key(k);
     if (!ok) {
       std::string known;
       for (const char* r : kRequired) known += std::string(known.empty() ? "" : ", ") + r;
       for (const char* r : kOptional) known += std::string(", ") + r;
       throw std::runtime_error(f.where(k) + ": unknown key '" + k + "' for model serial_dh (known: " + known +
-                               ", pose_<name>)");
+                               ", sim_substeps, pose_<name>)");
     }
   }
   for (const char* k : kRequired)

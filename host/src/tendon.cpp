@@ -306,7 +306,10 @@ XJointRobot load_xjoint(const RobotFile& f) {
     bool ok = false;
     for (const char* r : kRequired) ok = ok || k == r;
     for (const char* r : kOptional) ok = ok || k == r;
-    if (!ok) throw std::runtime_error(f.where(k) + ": unknown key '" + k + "' for model xjoint (known: " + known + ")");
+    ok = ok || is_simulator_key(k);
+    if (!ok)
+      throw std::runtime_error(f.where(k) + ": unknown key '" + k + "' for model xjoint (known: " + known +
+                               ", sim_substeps)");
   }
   for (const char* k : kRequired)
     if (!f.has(k)) throw std::runtime_error(f.path() + ": missing required key '" + k + "' for model xjoint");

@@ -48,4 +48,8 @@ class RobotFile {
 // Reads and parses a file; cannot-open is an error too.
 RobotFile load_robot_file(const std::string& path);
 
+// The simulator's own keys, which every model's loader accepts and leaves to
+// rcs-sim: sim_substeps, the RK4 steps per control period (docs/integrator.md).
+inline bool is_simulator_key(const std::string& key) { return key == "sim_substeps"; }
+
 }  // namespace rcs

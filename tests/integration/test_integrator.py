@@ -1,0 +1,55 @@
+"""The plant's RK4 step count per robot (the robot file's sim_substeps, read by rcs-sim;
+docs/integrator.md). Where a robot takes fewer than ten steps per period, every one of its `make
+run` scenarios keeps its tracking figures within 1e-9 rad of a run integrated finer, at ten; where
+it keeps ten, a cheaper count moves a figure by more. All runs in batch (rcs-batch), whose
+figures are the LCM lockstep run's."""
+import pytest
+
+import integrator_study as study
+import scenarios
+
+TOL_RAD = 1e-9
+FINE = 10
+MAKE_RUN = study.make_run_scenarios()
+ROBOTS = list(dict.fromkeys(scenarios.load(s).robot for s in MAKE_RUN))
+
+
+@pytest.fixture(scope="module")
+def batch(build):
+    if not (build / "bin/rcs-batch").exists():
+        pytest.fail(f"{build / 'bin/rcs-batch'} is missing: run `make all` first")
+    return build
+
+
+def test_every_make_run_robot_is_covered():
+    assert {"arm2", "puma560", "xjoint2"} <= set(ROBOTS)
+
+
+@pytest.mark.parametrize("robot", ROBOTS)
+def test_the_robot_files_count_keeps_the_figures(batch, tmp_path, robot):
+    names = [s for s in MAKE_RUN if scenarios.load(s).robot == robot and study.stated_substeps(scenarios.load(s)) is None]
+    n = study.robot_substeps(names[0], batch, tmp_path)
+    if n >= FINE:
+        pytest.skip(f"{robot} keeps {n} steps per period (test_a_cheaper_count_moves_the_figures)")
+    for name in names:
+        own = study.run_one(name, None, batch, tmp_path)
+        fine = study.run_one(name, FINE, batch, tmp_path)
+        assert (own["substeps"], fine["substeps"]) == (n, FINE)       # rcs-sim took the robot file's count
+        change = study.figure_change(own, fine)
+        assert change <= TOL_RAD, f"{name} at {n} steps: a figure moves by {change:.2e} rad from {FINE}"
+
+
+# Robots that keep ten: a scenario of theirs whose figures move by more than 1e-9 rad at five.
+@pytest.mark.parametrize("robot,name", [("arm2", "arm2_sgn"), ("xjoint2", "tendon_ctc_alpha2")])
+def test_a_cheaper_count_moves_the_figures(batch, tmp_path, robot, name):
+    assert study.robot_substeps(name, batch, tmp_path) == FINE
+    change = study.figure_change(study.run_one(name, 5, batch, tmp_path), study.run_one(name, FINE, batch, tmp_path))
+    assert change > TOL_RAD
+
+
+def test_the_comparison_sees_a_coarse_integration(batch, tmp_path):
+    """One step per period moves the Puma's SMC-PI figures by about 1.6e-8 rad."""
+    coarse = study.run_one("puma560_pi_sat", 1, batch, tmp_path)
+    fine = study.run_one("puma560_pi_sat", FINE, batch, tmp_path)
+    assert TOL_RAD < study.figure_change(coarse, fine) < 1e-6
+    assert study.figure_change(fine, fine) == 0.0
