@@ -3,6 +3,8 @@ docs/integrator.md). Where a robot takes fewer than ten steps per period, every 
 run` scenarios keeps its tracking figures within 1e-9 rad of a run integrated finer, at ten; where
 it keeps ten, a cheaper count moves a figure by more. All runs in batch (rcs-batch), whose
 figures are the LCM lockstep run's."""
+import subprocess
+
 import pytest
 
 import integrator_study as study
@@ -53,3 +55,13 @@ def test_the_comparison_sees_a_coarse_integration(batch, tmp_path):
     fine = study.run_one("puma560_pi_sat", FINE, batch, tmp_path)
     assert TOL_RAD < study.figure_change(coarse, fine) < 1e-6
     assert study.figure_change(fine, fine) == 0.0
+
+
+@pytest.mark.parametrize("value", ["0", "2.5", "fast"])
+def test_a_bad_sim_substeps_is_one_line_exit_2(batch, tmp_path, value):
+    text = (scenarios.ROOT / "host/robots/puma560.robot").read_text()
+    robot = tmp_path / "bad.robot"
+    robot.write_text(text.replace("\nsim_substeps = ", f"\nsim_substeps = {value}  # ", 1))
+    p = subprocess.run([str(batch / "bin/rcs-sim"), "--robot", str(robot), "--start-pose", "qz", "--duration", "0.01"],
+                       capture_output=True, text=True, timeout=30)
+    assert p.returncode == 2 and len(p.stderr.splitlines()) == 1 and "sim_substeps" in p.stderr, p.stderr
