@@ -233,8 +233,8 @@ A cell: the largest change of a tracking figure against the run at N = 10, in ra
 The cheapest N whose figures stay within 1e-9 rad of those at N = 10 in every scenario of the
 robot that does not state `plant.substeps` itself; the robot file's `sim_substeps` is what
 `rcs-sim` uses (one place; `tests/integration/test_integrator.py` checks that it keeps the
-figures within 1e-9 rad of a finer run). Wall times are of the batch runs, figures' analysis
-included, with {jobs} jobs in parallel.
+figures within 1e-9 rad of a finer run). Wall times are of the rcs-batch runs alone (no
+analysis), {jobs} in parallel on a machine shared with other work: a rough guide.
 
 {chr(10).join(robots)}
 """
