@@ -90,7 +90,7 @@ def markdown(summary):
              "|---|---|---|---|---|---|---|---|"]
     for name, s in summary.items():
         e = s["max_abs_e_rad"]
-        layer = (f"{s['layer']['inside']} of {s['layer']['runs']} (max S/Phi {s["layer"]["max_ratio"]:.2f})"
+        layer = (f"{s['layer']['inside']} of {s['layer']['runs']} (max S/Phi {s['layer']['max_ratio']:.2f})"
                  if "layer" in s else "(no layer)")
         lines.append(f"| {name} | {s['ran']} | {s['faults']} ({s['fault_share']:.1%}) | {e['median']:.3g} | "
                      f"{e['p90']:.3g} | {e['p99']:.3g} | {e['max']:.3g} | {layer} |")
