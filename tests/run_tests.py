@@ -26,9 +26,11 @@ def main():
     ap.add_argument("--fuzz-seconds", type=int, default=30, help="run time of each fuzz target")
     ap.add_argument("--check", action="store_true",
                     help="the edit-compile-test loop (make check): the unit stage and the closed loops over LCM only")
-    ap.add_argument("--lanes", type=int, choices=(1, 2, 3), default=3 if (os.cpu_count() or 1) >= 2 else 1,
+    # 3 lanes (two VMs at once) measured slower on 2 shared cores: a starved
+    # guest boots in minutes; 2 stays the default
+    ap.add_argument("--lanes", type=int, choices=(1, 2, 3), default=2 if (os.cpu_count() or 1) >= 2 else 1,
                     help="pytest processes side by side: 2 runs the VM tests beside the rest, 3 spreads them "
-                         "over two processes (default: 3 on 2+ cores)")
+                         "over two processes (default: 2 on 2+ cores)")
     a = ap.parse_args()
     build = (ROOT / a.build) if not Path(a.build).is_absolute() else Path(a.build)
     stages = [x for x in a.stages.split(",") if x]
@@ -37,17 +39,13 @@ def main():
         ap.error(f"unknown stages {sorted(unknown)}")
     passed = failed = 0
     t0 = time.monotonic()
-    # The pytest lanes start first and the gtest binaries run beside them:
-    # the lanes' real-time runs and VM boots leave a core idle at times.
-    lanes = None
-    if "integration" in stages:
-        k = a.k or ("not realtime" if a.check else None)
-        lanes = start_integration(build, k, CHECK_PATHS if a.check else None, a.lanes)
     if "unit" in stages:
         n_pass, n_fail = run_gtests(build)
         passed += n_pass
         failed += n_fail
-    if lanes is not None:
+    if "integration" in stages:
+        k = a.k or ("not realtime" if a.check else None)
+        lanes = start_integration(build, k, CHECK_PATHS if a.check else None, a.lanes)
         n_pass, n_fail = finish_integration(lanes)
         passed += n_pass
         failed += n_fail
@@ -70,8 +68,7 @@ def run_gtests(build):
     passed = failed = 0
     for exe in sorted((build / "bin").glob("test_*")):
         print(f"== {exe.name}", flush=True)
-        # beside the pytest lanes: at idle priority, out of the real-time runs' way
-        p = subprocess.run([str(exe)], capture_output=True, text=True, preexec_fn=idle_priority)
+        p = subprocess.run([str(exe)], capture_output=True, text=True)
         m = re.search(r"\[  PASSED  \] (\d+) test", p.stdout)
         f = re.search(r"\[  FAILED  \] (\d+) test", p.stdout)
         n_pass = int(m.group(1)) if m else 0
@@ -82,14 +79,6 @@ def run_gtests(build):
             print(p.stdout[-6000:], p.stderr[-2000:])
         print(f"   {n_pass} passed, {n_fail} failed", flush=True)
     return passed, failed
-
-
-def idle_priority():
-    """SCHED_IDLE for this process and its children: only the CPU nothing else wants."""
-    try:
-        os.sched_setscheduler(0, os.SCHED_IDLE, os.sched_param(0))
-    except (AttributeError, OSError):
-        os.nice(19)
 
 
 def lane_groups(paths, lanes):
@@ -118,11 +107,11 @@ def start_integration(build, k, paths=None, lanes=1):
                f"--basetemp={build / 'pytest-tmp' / f'lane{i}'}", *[str(ROOT / x) for x in group]]
         if k:
             cmd += ["-k", k]
-        # the VM lanes at SCHED_IDLE (qemu inherits it): their lockstep runs wait
-        # out a slow tick, while the real-time runs of the first lane need a core
-        # the moment their deadline comes
+        # the VM lanes at nice 10: their lockstep runs wait out a slow tick, while
+        # the real-time runs of the first lane need a core when their deadline
+        # comes (SCHED_IDLE starved a guest's boot to minutes under a build)
         procs.append((group, subprocess.Popen(cmd, env=env, stdout=subprocess.PIPE, stderr=subprocess.PIPE,
-                                              text=True, preexec_fn=idle_priority if i > 0 else None)))
+                                              text=True, preexec_fn=(lambda: os.nice(10)) if i > 0 else None)))
     return procs
 
 
