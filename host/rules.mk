@@ -67,7 +67,7 @@ $(OBJ)/host/logger/%.o: host/logger/%.c
 	@mkdir -p $(dir $@)
 	$(CC) $(CFLAGS) $(LCM_CFLAGS) -c $< -o $@
 
-$(HOST_LOGGER): $(OBJ)/host/logger/main.o
+$(HOST_LOGGER): $(OBJ)/host/logger/main.o $(OBJ)/host/logger/udpm_rx.o
 	@mkdir -p $(dir $@)
 	$(CC) $(LDFLAGS) $^ $(LCM_LIBS) -o $@
 

@@ -4,9 +4,12 @@ GTEST_LIBS := -lgtest -lgtest_main -pthread
 
 # Test objects carry line tables only (-g1: file and line in a backtrace or an
 # ASan report): full -g debug info of Eigen-heavy test code is about a third of
-# their compile time. TEST_DEBUG=-g for a debugger session.
+# their compile time. And -O1: the code under test is the libraries' (-O2), and
+# the test bodies compile 28 % faster than at -O2 (test_host_serial.cpp 31.6 ->
+# 22.7 s; -O0 is no faster). TEST_DEBUG=-g TEST_OPT=-O0 for a debugger session.
 TEST_DEBUG ?= -g1
-$(OBJ)/tests/unit/%.o: CXXFLAGS := $(filter-out -g,$(CXXFLAGS)) $(TEST_DEBUG)
+TEST_OPT   ?= -O1
+$(OBJ)/tests/unit/%.o: CXXFLAGS := $(filter-out -g -O2,$(CXXFLAGS)) $(TEST_OPT) $(TEST_DEBUG)
 
 -include $(wildcard tests/unit/*.mk)
 

@@ -39,13 +39,20 @@ def main():
         ap.error(f"unknown stages {sorted(unknown)}")
     passed = failed = 0
     t0 = time.monotonic()
+    lanes = []
+    if "integration" in stages:
+        k = a.k or ("not realtime" if a.check else None)
+        groups = lane_groups(CHECK_PATHS if a.check else INTEGRATION_PATHS, a.lanes)
+        print(f"== integration (pytest, {len(groups)} lane{'s' if len(groups) > 1 else ''})", flush=True)
+        # the VM lanes first, beside the unit tests: they are the longest and
+        # need nothing of them, and the gtest binaries run one at a time
+        lanes = start_lanes(build, k, groups[1:], first=1)
     if "unit" in stages:
         n_pass, n_fail = run_gtests(build)
         passed += n_pass
         failed += n_fail
     if "integration" in stages:
-        k = a.k or ("not realtime" if a.check else None)
-        lanes = start_integration(build, k, CHECK_PATHS if a.check else None, a.lanes)
+        lanes = start_lanes(build, k, groups[:1]) + lanes
         n_pass, n_fail = finish_integration(lanes)
         passed += n_pass
         failed += n_fail
@@ -94,14 +101,13 @@ def lane_groups(paths, lanes):
     return [[x for x in paths if x != VM_PATHS[0]]] + vm_groups
 
 
-def start_integration(build, k, paths=None, lanes=1):
-    """Starts pytest over paths, in lane_groups(paths, lanes) processes."""
-    groups = lane_groups(paths or INTEGRATION_PATHS, lanes)
-    print(f"== integration (pytest, {len(groups)} lane{'s' if len(groups) > 1 else ''})", flush=True)
+def start_lanes(build, k, groups, first=0):
+    """A pytest process per group of paths; lane numbers from first (lane 0
+    runs the non-VM tests, the VM lanes run at nice 10)."""
     env = dict(os.environ, RCS_BUILD=str(build), PYTHONDONTWRITEBYTECODE="1")
     procs = []
     (build / "pytest-tmp").mkdir(parents=True, exist_ok=True)
-    for i, group in enumerate(groups):
+    for i, group in enumerate(groups, start=first):
         # a base temp folder per lane: pytest prunes older numbered ones
         cmd = [sys.executable, "-m", "pytest", "-q", "-p", "no:cacheprovider", "--durations=15",
                f"--basetemp={build / 'pytest-tmp' / f'lane{i}'}", *[str(ROOT / x) for x in group]]

@@ -9,7 +9,11 @@
  * 0-3.6 % of the states of a busy run). Here the queue holds up to
  * --queue messages (default 1,000,000) and the socket asks for a large
  * receive buffer (recv_buf_size on the URL). At exit it prints what it
- * wrote; host/tools/analyze_run.py checks the sequence counters for gaps. */
+ * wrote; host/tools/analyze_run.py checks the sequence counters for gaps.
+ *
+ * On a udpm:// URL (LCM's default) it reads the multicast socket itself, a
+ * batch per wake (udpm_rx.h: liblcm's receive thread costs a wake per
+ * message); any other provider goes through liblcm. */
 #define _DEFAULT_SOURCE
 #include <inttypes.h>
 #include <lcm/lcm.h>
@@ -17,7 +21,10 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <poll.h>
 #include <time.h>
+
+#include "udpm_rx.h"
 
 static volatile sig_atomic_t g_stop;
 
@@ -32,22 +39,101 @@ static void on_signal(int sig) { (void)sig; g_stop = 1; }
 static lcm_eventlog_t *g_log;
 static int64_t g_events, g_bytes, g_write_errors;
 
-static void on_message(const lcm_recv_buf_t *rbuf, const char *channel, void *user)
+static void write_event(const char *channel, const uint8_t *data, uint32_t size, int64_t recv_utime, void *user)
 {
     (void)user;
     lcm_eventlog_event_t ev;
     memset(&ev, 0, sizeof ev);
-    ev.timestamp = rbuf->recv_utime;
+    ev.timestamp = recv_utime;
     ev.channellen = (int32_t)strlen(channel);
-    ev.datalen = (int32_t)rbuf->data_size;
+    ev.datalen = (int32_t)size;
     ev.channel = (char *)channel;
-    ev.data = rbuf->data;
+    ev.data = (void *)data;
     if (lcm_eventlog_write_event(g_log, &ev) != 0) {
         g_write_errors++;
         return;
     }
     g_events++;
-    g_bytes += rbuf->data_size;
+    g_bytes += size;
+}
+
+static void on_message(const lcm_recv_buf_t *rbuf, const char *channel, void *user)
+{
+    write_event(channel, rbuf->data, rbuf->data_size, rbuf->recv_utime, user);
+}
+
+static int64_t g_flushed, g_last_flush_us;
+
+/* The file grows every 20 ms, not per batch. */
+static void maybe_flush(void)
+{
+    const int64_t now = now_us();
+    if (g_events > g_flushed && now - g_last_flush_us >= 20000) {
+        fflush(g_log->f);
+        g_flushed = g_events;
+        g_last_flush_us = now;
+    }
+}
+
+/* Woken by the first message, each loop takes everything queued behind it,
+ * then sleeps a little so that the next wake finds a batch: one wake and one
+ * flush per batch rather than per message (on a lockstep run under TCG, where
+ * a wake costs most, 5 ms against 2 ms took the logger's share of 4,000 arm2
+ * ticks over vcan from 2.4 s to 1 s). A full batch naps 1 ms: the socket
+ * buffer (recv_buf_size) must hold what comes during the nap. */
+static const struct timespec k_nap = {0, 5000000}, k_short_nap = {0, 1000000};
+
+/* udpm: the socket's queue, drained by recvmmsg. */
+static int record_udpm(udpm_rx *rx)
+{
+    struct pollfd pfd = {.fd = udpm_rx_fd(rx), .events = POLLIN, .revents = 0};
+    while (!g_stop) {
+        int n = 0;
+        if (poll(&pfd, 1, 50) > 0 && (n = udpm_rx_drain(rx, write_event, NULL)) < 0) {
+            fprintf(stderr, "rcs-logger: receive failed\n");
+            return 1;
+        }
+        maybe_flush();
+        nanosleep(n >= 256 ? &k_short_nap : &k_nap, NULL);
+    }
+    return udpm_rx_drain(rx, write_event, NULL) < 0;
+}
+
+/* Any other provider: liblcm's queue of --queue messages. */
+static int record_lcm(const char *url, long queue)
+{
+    lcm_t *lcm = lcm_create(url);
+    if (!lcm) {
+        fprintf(stderr, "rcs-logger: cannot open LCM (%s)\n", url ? url : "default URL");
+        return 1;
+    }
+    lcm_subscription_t *sub = lcm_subscribe(lcm, ".*", on_message, NULL);
+    if (!sub || lcm_subscription_set_queue_capacity(sub, (int)queue) != 0) {
+        fprintf(stderr, "rcs-logger: cannot subscribe\n");
+        lcm_destroy(lcm);
+        return 1;
+    }
+    int rc = 0;
+    while (!g_stop) {
+        int r = lcm_handle_timeout(lcm, 50);
+        for (int n = 0; r > 0 && n < 100000; ++n)
+            r = lcm_handle_timeout(lcm, 0);
+        if (r < 0) {
+            if (!g_stop) {  /* not the select() a stop signal interrupted */
+                fprintf(stderr, "rcs-logger: lcm_handle failed\n");
+                rc = 1;
+            }
+            break;
+        }
+        maybe_flush();
+        nanosleep(&k_nap, NULL);
+    }
+    /* Drain what the receive thread already queued. */
+    while (lcm_handle_timeout(lcm, 0) > 0) {
+    }
+    lcm_unsubscribe(lcm, sub);
+    lcm_destroy(lcm);
+    return rc;
 }
 
 static void usage(FILE *f)
@@ -55,11 +141,13 @@ static void usage(FILE *f)
     fprintf(f,
             "usage: rcs-logger [--lcm-url URL] [--queue N] [--quiet] FILE\n"
             "Records every LCM message into FILE (lcm-logger's event-log format) until\n"
-            "SIGINT or SIGTERM, with a subscription queue of N messages (default\n"
-            "1000000; lcm-logger has 30) so nothing is dropped while it is busy.\n"
+            "SIGINT or SIGTERM, so that nothing is dropped while it is busy: on udpm://\n"
+            "(LCM's default) the socket's buffer holds what comes meanwhile, on other\n"
+            "providers a subscription queue of N messages (lcm-logger has 30).\n"
             "  --lcm-url URL  LCM provider (default: $LCM_DEFAULT_URL or LCM's default);\n"
             "                 add recv_buf_size=4194304 for bursts\n"
-            "  --queue N      messages held between the receive thread and the writer\n"
+            "  --queue N      other providers: messages held between liblcm's receive\n"
+            "                 thread and the writer (default 1000000)\n"
             "  --quiet        no summary at exit\n"
             "Exit: 0 ok, 1 runtime error (LCM, file), 2 bad arguments.\n");
 }
@@ -103,54 +191,33 @@ int main(int argc, char **argv)
         fprintf(stderr, "rcs-logger: cannot create %s\n", path);
         return 1;
     }
-    lcm_t *lcm = lcm_create(url);
-    if (!lcm) {
-        fprintf(stderr, "rcs-logger: cannot open LCM (%s)\n", url ? url : "default URL");
-        lcm_eventlog_destroy(g_log);
-        return 1;
-    }
-    lcm_subscription_t *sub = lcm_subscribe(lcm, ".*", on_message, NULL);
-    if (!sub || lcm_subscription_set_queue_capacity(sub, (int)queue) != 0) {
-        fprintf(stderr, "rcs-logger: cannot subscribe\n");
-        return 1;
-    }
     struct sigaction sa;
     memset(&sa, 0, sizeof sa);
     sa.sa_handler = on_signal;
     sigaction(SIGINT, &sa, NULL);
     sigaction(SIGTERM, &sa, NULL);
-    /* Woken by the first message, it takes everything queued behind it, then
-     * sleeps a little so that the next wake finds a batch: one wake and one
-     * flush per batch rather than per message (on a lockstep run under TCG,
-     * where a wake costs most, this halves the logger's share of a tick).
-     * The queue holds what arrives meanwhile; files grow every 20 ms. */
-    int64_t flushed = 0, last_flush_us = 0;
-    while (!g_stop) {
-        int r = lcm_handle_timeout(lcm, 50);
-        for (int n = 0; r > 0 && n < 100000; ++n)
-            r = lcm_handle_timeout(lcm, 0);
-        if (r < 0) {
-            if (!g_stop)   /* not the select() a stop signal interrupted */
-                fprintf(stderr, "rcs-logger: lcm_handle failed\n");
-            break;
+    int rc;
+    if (udpm_rx_handles(url)) {
+        char why[256];
+        udpm_rx *rx = udpm_rx_open(url, why, sizeof why);
+        if (!rx) {
+            fprintf(stderr, "rcs-logger: cannot open LCM: %s\n", why);
+            lcm_eventlog_destroy(g_log);
+            return 1;
         }
-        const int64_t now = now_us();
-        if (g_events > flushed && now - last_flush_us >= 20000) {
-            fflush(g_log->f);
-            flushed = g_events;
-            last_flush_us = now;
-        }
-        const struct timespec nap = {0, 2000000};
-        nanosleep(&nap, NULL);
+        rc = record_udpm(rx);
+        if (udpm_rx_bad(rx) && !quiet)
+            fprintf(stderr, "rcs-logger: %" PRId64 " datagrams were not LCM messages\n", udpm_rx_bad(rx));
+        if (udpm_rx_dropped(rx)) /* even with --quiet: the log is incomplete */
+            fprintf(stderr, "rcs-logger: the kernel dropped %" PRId64 " datagrams (receive buffer full; raise "
+                    "recv_buf_size on the URL)\n", udpm_rx_dropped(rx));
+        udpm_rx_close(rx);
+    } else {
+        rc = record_lcm(url, queue);
     }
-    /* Drain what the receive thread already queued. */
-    while (lcm_handle_timeout(lcm, 0) > 0) {
-    }
-    lcm_unsubscribe(lcm, sub);
-    lcm_destroy(lcm);
     lcm_eventlog_destroy(g_log);
     if (!quiet)
         fprintf(stderr, "rcs-logger: %" PRId64 " events, %" PRId64 " bytes of data to %s%s\n", g_events, g_bytes,
                 path, g_write_errors ? " (WRITE ERRORS)" : "");
-    return g_write_errors ? 1 : 0;
+    return (rc || g_write_errors) ? 1 : 0;
 }

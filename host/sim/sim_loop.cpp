@@ -54,6 +54,16 @@ std::unique_ptr<Port> open_port(const Options& o, const Plant& plant) {
   return std::make_unique<LcmPort>(o.lcm_url, plant.n(), plant.tendon_driven());
 }
 
+// The LCM instance that hears CTRL_CONFIG. Its own, closed once the firmware
+// is up: LCM 1.3.1 starts a receive thread on an instance's first subscribe,
+// which then wakes for every message on the group for the rest of the run,
+// though nothing is subscribed (the publishing instance never starts one).
+std::unique_ptr<lcm::LCM> open_listener(const Options& o) {
+  auto l = std::make_unique<lcm::LCM>(o.lcm_url);
+  if (!l->good()) throw std::runtime_error("cannot open LCM to hear CTRL_CONFIG");
+  return l;
+}
+
 // Which state's answer the loop waits for, and the answers it holds.
 struct Exchange {
   bool expecting = true;       // lockstep waits for an answer this tick (injection: not if nothing new went out)
@@ -67,8 +77,8 @@ struct Exchange {
 struct Run {
   Run(const Options& opt, Plant& p, const VecN& q0, const VecN& qd0, lcm::LCM& lcm)
       : o(opt), plant(p), m(make_sim_model(opt, p)), d(make_sim_data(m, q0, qd0)), sensor(opt.sensor, m.n),
-        inj(opt.faults, opt.period_us), lcm_out(lcm), tel(&lcm, lcm_out, opt, p, sensor, inj, q0, qd0),
-        port(open_port(opt, p)) {}
+        inj(opt.faults, opt.period_us), lcm_out(lcm), listen(open_listener(opt)),
+        tel(listen.get(), lcm_out, opt, p, sensor, inj, q0, qd0), port(open_port(opt, p)) {}
   const Options& o;
   Plant& plant;
   const SimModel m;
@@ -76,6 +86,7 @@ struct Run {
   SensorModel sensor;
   FaultInjector inj;
   LcmSink lcm_out;
+  std::unique_ptr<lcm::LCM> listen;  // CTRL_CONFIG, until the firmware is up
   Telemetry tel;
   std::unique_ptr<Port> port;
   Exchange x;
@@ -117,6 +128,7 @@ bool wait_ready(Run& r) {
     if (p[1].revents & POLLIN) receive(r, 0);
   }
   r.tel.stop_listening();
+  r.listen.reset();
   return r.tel.controller_ready();
 }
 

@@ -19,6 +19,7 @@ Telemetry::Telemetry(lcm::LCM* listen, MessageSink& out, const Options& o, const
 void Telemetry::stop_listening() {
   if (ctrl_config_) lcm_unsubscribe(lcm_->getUnderlyingLCM(), ctrl_config_);
   ctrl_config_ = nullptr;
+  lcm_ = nullptr;  // the caller may close it now
 }
 
 void Telemetry::publish_truth(const SimModel& m, const SimData& d) {

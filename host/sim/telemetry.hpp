@@ -45,7 +45,7 @@ class Telemetry {
   bool controller_ready() const { return ready_; }
   int fd() { return lcm_ ? lcm_->getFileno() : -1; }
   int handle() { return lcm_ ? lcm_->handle() : -1; }  // one LCM message; < 0 on failure
-  void stop_listening();                  // once the firmware is up
+  void stop_listening();                  // once the firmware is up; forgets listen
 
   void publish_truth(const SimModel& m, const SimData& d);  // ARM_TRUTH
   void publish_config(int64_t t_us);                       // PLANT_CONFIG
