@@ -3,8 +3,9 @@
 puma560_robustness_smc and puma560_robustness_ctc): the distribution of max
 abs e per law, the share of runs with a fault, and for the SMC-PI whether
 every run stays inside the sliding layer (max |S_j| / Phi_j <= 1), which the
-gain bound of eq. (13) claims over the payload box. Writes a PNG and a JSON
-summary; prints a Markdown table."""
+gain bound of eq. (13) claims over the payload box. Writes a PNG, a JSON
+summary and a compact CSV of every run (law, case id, seed, draws, worst max
+abs e, layer ratio, status); prints a Markdown table."""
 import argparse
 import csv
 import json
@@ -97,12 +98,26 @@ def markdown(summary):
     return "\n".join(lines)
 
 
+def write_runs(data, path):
+    """One row per run of each law: what reproduces it and what it gave."""
+    with open(path, "w", newline="") as f:
+        w = csv.writer(f)
+        w.writerow(["law", "id", "seed", "payload_kg"] + [f"friction_scale_{j + 1}" for j in range(6)]
+                   + ["max_abs_e_rad", "max_abs_s_over_phi", "status", "fault_reason"])
+        for law, rows in data.items():
+            for r in rows:
+                fs = r["friction_scale"] or [math.nan] * 6
+                w.writerow([law, r["id"], r["seed"], f"{r['payload_kg']:.6g}"] + [f"{x:.6g}" for x in fs]
+                           + [f"{r['max_abs_e']:.6g}", f"{r['layer_ratio']:.4g}", r["status"], r["fault_reason"]])
+
+
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--smc", help="output folder of rcs-campaign puma560_robustness_smc")
     ap.add_argument("--ctc", help="output folder of rcs-campaign puma560_robustness_ctc")
     ap.add_argument("--png", default="puma560_robustness.png", help="figure (default: %(default)s)")
     ap.add_argument("--json", default="puma560_robustness.json", help="summary (default: %(default)s)")
+    ap.add_argument("--csv", default=None, help="every run, one row each (default: none)")
     a = ap.parse_args(argv)
     if not (a.smc or a.ctc):
         ap.error("give --smc FOLDER and/or --ctc FOLDER")
@@ -113,6 +128,8 @@ def main(argv=None):
         return 2
     summary = {k: summarize(v) for k, v in data.items()}
     Path(a.json).write_text(json.dumps(summary, indent=1))
+    if a.csv:
+        write_runs(data, a.csv)
     plot(data, a.png)
     print(markdown(summary))
     return 0

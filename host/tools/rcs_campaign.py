@@ -143,7 +143,7 @@ def case_row(case, scenario_file, transport):
             "status": None, "rc": None, "error": "", "wall_s": None, "host": None}
 
 
-def run_case(row, cmd, out, timeout_s, metrics, keep_logs):
+def run_case(row, cmd, out, timeout_s, metrics, keep_logs, in_worker=False):
     """One case (its row's first columns, case_row): its rcs-run command, run
     with a timeout; the complete row. Self-contained (stdlib only): Dask ships
     it to the workers by value."""
@@ -151,6 +151,7 @@ def run_case(row, cmd, out, timeout_s, metrics, keep_logs):
     import os as _os
     import signal as _signal
     import subprocess as _sp
+    import sys as _sys
     import time as _time
     from pathlib import Path as _Path
     folder = _Path(out) / "cases" / row["id"]
@@ -158,27 +159,58 @@ def run_case(row, cmd, out, timeout_s, metrics, keep_logs):
     full = list(cmd) + ["--out", str(folder)]
     row = dict(row, host=_os.uname().nodename)
     t0 = _time.monotonic()
-    try:
-        p = _sp.Popen(full, stdout=_sp.PIPE, stderr=_sp.PIPE, text=True, preexec_fn=_die_with_parent)
-    except OSError as e:
-        row.update(status="failed", error=f"cannot start {full[0]}: {e}", wall_s=0.0)
-        return row
-    try:
-        stdout, stderr = p.communicate(timeout=timeout_s)
-    except _sp.TimeoutExpired:
-        for sig, wait in ((_signal.SIGTERM, 10), (_signal.SIGKILL, None)):
-            try:
-                _os.killpg(p.pid, sig)
-            except ProcessLookupError:
-                break
-            try:
-                stdout, stderr = p.communicate(timeout=wait)
-                break
-            except _sp.TimeoutExpired:
-                continue
-        row.update(status="timeout", rc=p.returncode, error=f"no result within the timeout of {timeout_s:g} s",
-                   wall_s=round(_time.monotonic() - t0, 3))
-        return row
+    # in_worker (the default runner, this checkout's rcs_run.py): the case runs
+    # in the worker's interpreter (its programs still in their own processes,
+    # with the timeout), which saves the interpreter's start and the imports
+    # of each case (0.3 of the 0.84 s of a 3 s Puma case in batch); any other
+    # runner is a command.
+    if in_worker:
+        import contextlib as _cl
+        import io as _io
+        if _os.path.dirname(full[1]) not in _sys.path:
+            _sys.path.insert(0, _os.path.dirname(full[1]))
+        import rcs_run as _rcs_run
+        o, e = _io.StringIO(), _io.StringIO()
+        try:
+            with _cl.redirect_stdout(o), _cl.redirect_stderr(e):
+                rc = _rcs_run.main(full[2:], timeout_s=timeout_s)
+        except BaseException as ex:  # noqa: BLE001 (the case fails, the worker goes on)
+            rc = None
+            print(f"rcs-run raised {type(ex).__name__}: {ex}", file=e)
+        stdout, stderr = o.getvalue(), e.getvalue()
+        if rc is None:
+            row.update(status="failed", error=stderr.strip().splitlines()[-1][:500], wall_s=round(_time.monotonic() - t0, 3))
+            return row
+        if rc == 4 and "timed out after" in stderr:
+            row.update(status="timeout", rc=rc, error=f"no result within the timeout of {timeout_s:g} s",
+                       wall_s=round(_time.monotonic() - t0, 3))
+            return row
+
+        class _Done:
+            returncode = rc
+        p = _Done()
+    else:
+        try:
+            p = _sp.Popen(full, stdout=_sp.PIPE, stderr=_sp.PIPE, text=True, preexec_fn=_die_with_parent)
+        except OSError as e:
+            row.update(status="failed", error=f"cannot start {full[0]}: {e}", wall_s=0.0)
+            return row
+        try:
+            stdout, stderr = p.communicate(timeout=timeout_s)
+        except _sp.TimeoutExpired:
+            for sig, wait in ((_signal.SIGTERM, 10), (_signal.SIGKILL, None)):
+                try:
+                    _os.killpg(p.pid, sig)
+                except ProcessLookupError:
+                    break
+                try:
+                    stdout, stderr = p.communicate(timeout=wait)
+                    break
+                except _sp.TimeoutExpired:
+                    continue
+            row.update(status="timeout", rc=p.returncode, error=f"no result within the timeout of {timeout_s:g} s",
+                       wall_s=round(_time.monotonic() - t0, 3))
+            return row
     row["wall_s"] = round(_time.monotonic() - t0, 3)
     row["rc"] = p.returncode
     (folder / "stdout.txt").write_text(stdout)
@@ -326,7 +358,7 @@ def run_all(todo, cmd_of, row_of, out, timeout_s, opts, rows, cases, journal, sp
     counts = {}
     try:
         futures = {client.submit(run_case, row_of(c), cmd_of(c), str(out), timeout_s, spec["metrics"],
-                                 opts.keep_logs, key=f"case-{c['id']}-{time.time_ns()}", pure=False): c for c in todo}
+                                 opts.keep_logs, opts.runner is None, key=f"case-{c['id']}-{time.time_ns()}", pure=False): c for c in todo}
         last_write = time.monotonic()
         with journal.open("a") as jf:
             for i, fut in enumerate(as_completed(futures), 1):

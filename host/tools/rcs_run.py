@@ -22,6 +22,7 @@ import shutil
 import signal
 import subprocess
 import sys
+import threading
 from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
@@ -147,17 +148,17 @@ def default_out(scn):
 
 # ---------------------------------------------------------------- the run
 
-def run_here(scn, opts, out):
+def run_here(scn, opts, out, timeout_s=None):
     """The run on this host (LCM, the named CAN interface, or one process): scenario.run."""
+    timeout_s = timeout_s or 120 + 10 * (scn.duration_s or 4.0)
     if opts["transport"] == "batch":
-        return scenario.run_scenario_batch(out / "run.lcmlog", scn, opts["build"],
-                                           timeout_s=120 + 10 * (scn.duration_s or 4.0))
+        return scenario.run_scenario_batch(out / "run.lcmlog", scn, opts["build"], timeout_s=timeout_s)
     fw_x, sim_x = transport_args(opts)
     warn = scenario.check_rmem_max()
     if warn:
         print(f"rcs-run: note: {warn}", file=sys.stderr)
     res = scenario.run_scenario(out / "run.lcmlog", scn, opts["build"], fw_extra=fw_x, sim_extra=sim_x,
-                                timeout_s=120 + 10 * (scn.duration_s or 4.0))
+                                timeout_s=timeout_s)
     return res
 
 
@@ -279,7 +280,8 @@ def _interrupt(signum, frame):
     raise KeyboardInterrupt
 
 
-def main(argv=None):
+def main(argv=None, timeout_s=None):
+    """rcs-run; timeout_s: the run's (default 120 s + 10 s per plant second)."""
     argv = sys.argv[1:] if argv is None else argv
     try:
         opts, name = parse(argv)
@@ -309,10 +311,11 @@ def main(argv=None):
     print(f"rcs-run: {scn.name} ({scn.robot}, {scn.clock}) over {where}; output in {out}", flush=True)
     # Ctrl-C and SIGTERM stop the run, also where SIGINT came in ignored (a
     # background job of a script): the programs of the run handle it anyway.
-    signal.signal(signal.SIGINT, signal.default_int_handler)
-    signal.signal(signal.SIGTERM, _interrupt)
+    if threading.current_thread() is threading.main_thread():   # not in a campaign's worker thread
+        signal.signal(signal.SIGINT, signal.default_int_handler)
+        signal.signal(signal.SIGTERM, _interrupt)
     try:
-        res = run_vm(scn, opts, out) if opts["vm"] else run_here(scn, opts, out)
+        res = run_vm(scn, opts, out) if opts["vm"] else run_here(scn, opts, out, timeout_s)
     except KeyboardInterrupt:
         print("rcs-run: interrupted; the run's programs are stopped", file=sys.stderr)
         return EXIT_INTERRUPTED

@@ -339,3 +339,25 @@ def test_scheduler_address_same_table(local_run, tmp_path):
     for cid in local:    # lockstep runs are deterministic: the same figures wherever they ran
         assert [cluster[cid][m] for m in METRICS] == [local[cid][m] for m in METRICS]
         assert cluster[cid]["status"] == "ok"
+
+
+def test_campaign_diff_finds_a_changed_cell(tmp_path):
+    """campaign_diff on hand-written tables: equal tables agree whatever their
+    wall times and hosts; one changed metric, or a missing case, is found."""
+    tool = [sys.executable, str(ROOT / "host/tools/campaign_diff.py")]
+    head = "id,index,status,wall_s,host,max_abs_e.0,fault_reason\n"
+    for name, body in (("a", "c1,0,ok,0.5,h1,0.001,\nc2,1,fault,0.7,h1,nan,torque_limit\n"),
+                       ("b", "c2,1,fault,0.9,h2,nan,torque_limit\nc1,0,ok,0.4,h2,0.001,\n"),
+                       ("c", "c1,0,ok,0.5,h1,0.0010000001,\nc2,1,fault,0.7,h1,nan,torque_limit\n"),
+                       ("d", "c1,0,ok,0.5,h1,0.001,\n")):
+        (tmp_path / name).mkdir()
+        (tmp_path / name / "campaign.csv").write_text(head + body)
+    run = lambda x, y: subprocess.run(tool + [str(tmp_path / x), str(tmp_path / y)],  # noqa: E731
+                                      capture_output=True, text=True, timeout=60)
+    assert run("a", "b").returncode == 0
+    p = run("a", "c")
+    assert p.returncode == 1 and "1 cells differ" in p.stdout and "max_abs_e.0" in p.stdout, p.stdout
+    p = run("a", "d")
+    assert p.returncode == 1 and "1 only in" in p.stdout, p.stdout
+    p = run("a", "none")
+    assert p.returncode == 2 and len(p.stderr.strip().splitlines()) == 1, p.stderr

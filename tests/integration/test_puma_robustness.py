@@ -27,7 +27,8 @@ def test_summary_of_known_runs(tmp_path):
                              (2.0, 3e-4, 1.5, "running"), (2.5, 9e-3, 3.0, "fault")])
     table(tmp_path / "ctc", [(0.5, 1e-3, "", "running"), (2.5, 4e-3, "", "running")])
     p = subprocess.run([sys.executable, str(TOOL), "--smc", str(tmp_path / "smc"), "--ctc", str(tmp_path / "ctc"),
-                        "--png", str(tmp_path / "f.png"), "--json", str(tmp_path / "s.json")],
+                        "--png", str(tmp_path / "f.png"), "--json", str(tmp_path / "s.json"),
+                        "--csv", str(tmp_path / "runs.csv")],
                        capture_output=True, text=True, timeout=120)
     assert p.returncode == 0, p.stderr
     s = json.loads((tmp_path / "s.json").read_text())
@@ -38,6 +39,11 @@ def test_summary_of_known_runs(tmp_path):
     assert [o["payload_kg"] for o in smc["layer"]["outside"]] == [2.5, 2.0]
     assert "layer" not in ctc and ctc["faults"] == 0
     assert (tmp_path / "f.png").stat().st_size > 10000
+    with open(tmp_path / "runs.csv", newline="") as f:
+        runs = list(csv.DictReader(f))
+    assert [(r["law"], float(r["payload_kg"]), float(r["max_abs_e_rad"])) for r in runs] == \
+        [("SMC-PI", 0.5, 1e-4), ("SMC-PI", 1.0, 2e-4), ("SMC-PI", 2.0, 3e-4), ("SMC-PI", 2.5, 9e-3),
+         ("computed torque", 0.5, 1e-3), ("computed torque", 2.5, 4e-3)]
 
 
 def test_bad_input_is_one_line(tmp_path):
