@@ -18,7 +18,7 @@ $(OBJ)/host/src/%.o: host/src/%.cpp host/rules.mk
 # -fno-strict-aliasing: LCM 1.3's lcm_coretypes.h (de)codes double arrays
 # through int64_t pointers; the header-only C++ types inline that and g++ -O2
 # then reads back 0.0 for every double (checked at start-up by rcs-sim).
-HOST_LCM_CXXFLAGS := -I$(GEN)/cpp -fno-strict-aliasing
+HOST_LCM_CXXFLAGS := -I$(GEN)/cpp -Ilcmtypes -fno-strict-aliasing
 
 $(OBJ)/host/sim/%.o: host/sim/%.cpp | $(LCM_GEN_STAMP)
 	@mkdir -p $(dir $@)
@@ -29,7 +29,7 @@ $(HOST_LIB): $(HOST_LIB_OBJS)
 	@rm -f $@
 	ar rcs $@ $^
 
-$(HOST_SIM): $(HOST_SIM_OBJS) $(HOST_LIB)
+$(HOST_SIM): $(HOST_SIM_OBJS) $(HOST_LIB) $(UDPM_RX_OBJ)
 	@mkdir -p $(dir $@)
 	$(CXX) $(LDFLAGS) $^ $(LCM_LIBS) -o $@
 
@@ -67,7 +67,7 @@ $(OBJ)/host/logger/%.o: host/logger/%.c
 	@mkdir -p $(dir $@)
 	$(CC) $(CFLAGS) $(LCM_CFLAGS) -c $< -o $@
 
-$(HOST_LOGGER): $(OBJ)/host/logger/main.o $(OBJ)/host/logger/udpm_rx.o
+$(HOST_LOGGER): $(OBJ)/host/logger/main.o $(UDPM_RX_OBJ)
 	@mkdir -p $(dir $@)
 	$(CC) $(LDFLAGS) $^ $(LCM_LIBS) -o $@
 

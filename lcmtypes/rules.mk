@@ -4,7 +4,7 @@ LCM_TYPES   := $(wildcard lcmtypes/*.lcm)
 LCM_GEN_C   := $(patsubst lcmtypes/%.lcm,$(GEN)/c/rcs_%.c,$(LCM_TYPES))
 LCM_GEN_STAMP := $(GEN)/.stamp
 LCM_C_OBJS  := $(patsubst $(GEN)/c/%.c,$(OBJ)/gen/%.o,$(LCM_GEN_C))
-LCM_CFLAGS  := -I$(GEN)/c $(shell pkg-config --cflags lcm 2>/dev/null)
+LCM_CFLAGS  := -I$(GEN)/c -Ilcmtypes $(shell pkg-config --cflags lcm 2>/dev/null)
 LCM_LIBS    := $(shell pkg-config --libs lcm 2>/dev/null || echo -llcm)
 LIB_LCMTYPES := $(LIB)/librcs_lcmtypes.a
 
@@ -23,7 +23,14 @@ $(OBJ)/gen/%.o: $(GEN)/c/%.c $(LCM_GEN_STAMP)
 	@mkdir -p $(dir $@)
 	$(CC) -std=c11 $(OPT) -fPIC -w -fno-strict-aliasing $(LCM_CFLAGS) -c $< -o $@
 
-$(LIB_LCMTYPES): $(LCM_C_OBJS)
+# udpm_rx: LCM's UDP multicast protocol received without liblcm's receive
+# thread (lcmtypes/udpm_rx.h), for rcs-logger, rcs-fw and rcs-sim.
+UDPM_RX_OBJ := $(OBJ)/lcmtypes/udpm_rx.o
+$(UDPM_RX_OBJ): lcmtypes/udpm_rx.c lcmtypes/udpm_rx.h
+	@mkdir -p $(dir $@)
+	$(CC) $(CFLAGS) -fPIC -c $< -o $@
+
+$(LIB_LCMTYPES): $(LCM_C_OBJS) $(UDPM_RX_OBJ)
 	@mkdir -p $(dir $@)
 	ar rcs $@ $^
 

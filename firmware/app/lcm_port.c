@@ -7,6 +7,7 @@
 #include <string.h>
 
 #include "lcm_decode.h"
+#include "udpm_rx.h"
 #include "rcs_arm_command_t.h"
 #include "rcs_arm_setpoint_t.h"
 #include "rcs_controller_status_t.h"
@@ -15,8 +16,15 @@
 #include "rcs_tendon_command_t.h"
 #include "rcs_tendon_setpoint_t.h"
 
+/* States and resets come in through udpm_rx on a udpm:// URL (LCM's default):
+ * liblcm 1.3.1 would give a subscribing instance a receive thread that wakes
+ * on every message of the group and hands each to lcm_handle through a pipe.
+ * The lcm_t then only publishes (no subscription, so no thread). Any other
+ * provider subscribes through liblcm. */
 typedef struct {
     lcm_t *lcm;
+    udpm_rx *rx;                 /* udpm: states and resets, read here */
+    int hear_states;
     fw_lcm_state_filter filter;  /* joints, newest seq accepted */
     int have_pending;
     fw_state pending;            /* newest state received since the last poll */
@@ -78,17 +86,47 @@ static void on_state(const lcm_recv_buf_t *rbuf, const char *channel, void *user
 }
 
 /* CTRL_RESET: fixed-size fields, decoded into a stack struct (no allocation). */
-static void on_reset(const lcm_recv_buf_t *rbuf, const char *channel, void *user)
+static void take_reset(const void *data, uint32_t size)
 {
-    (void)channel;
-    (void)user;
     rcs_ctrl_reset_t m;
-    const int used = rcs_ctrl_reset_t_decode(rbuf->data, 0, (int)rbuf->data_size, &m);
-    if (used < 0 || (uint32_t)used != rbuf->data_size) {
+    const int used = rcs_ctrl_reset_t_decode(data, 0, (int)size, &m);
+    if (used < 0 || (uint32_t)used != size) {
         g.resets_malformed++;
         return;
     }
     g.resets_pending++;
+}
+
+static void on_reset(const lcm_recv_buf_t *rbuf, const char *channel, void *user)
+{
+    (void)channel;
+    (void)user;
+    take_reset(rbuf->data, rbuf->data_size);
+}
+
+/* udpm: every message of the group comes here; the two the firmware hears. */
+static void on_datagram(const char *channel, const uint8_t *data, uint32_t size, int64_t recv_utime, void *user)
+{
+    (void)recv_utime;
+    (void)user;
+    if (g.hear_states && strcmp(channel, "ARM_STATE") == 0)
+        fw_lcm_feed_state(data, size);
+    else if (strcmp(channel, "CTRL_RESET") == 0)
+        take_reset(data, size);
+}
+
+/* Everything queued (udpm) or up to 1000 messages (liblcm), without waiting. */
+static void drain_now(void)
+{
+    if (g.rx) {
+        udpm_rx_drain(g.rx, on_datagram, NULL);
+        return;
+    }
+    struct pollfd pfd = {.fd = lcm_get_fileno(g.lcm), .events = POLLIN, .revents = 0};
+    for (int i = 0; i < 1000; ++i) {
+        if (poll(&pfd, 1, 0) <= 0 || !(pfd.revents & POLLIN)) break;
+        if (lcm_handle(g.lcm) != 0) break;
+    }
 }
 
 static int take_pending(fw_state *out)
@@ -103,8 +141,18 @@ static int poll_state(fw_port *p, fw_state *out, int64_t timeout_us)
 {
     (void)p;
     if (!g.lcm) return take_pending(out);
-    struct pollfd pfd = {.fd = lcm_get_fileno(g.lcm), .events = POLLIN, .revents = 0};
     int timeout_ms = (int)((timeout_us + 999) / 1000);
+    if (g.rx) {
+        struct pollfd pfd = {.fd = udpm_rx_fd(g.rx), .events = POLLIN, .revents = 0};
+        udpm_rx_drain(g.rx, on_datagram, NULL);
+        /* not woken by the group's other messages: wait until a state came */
+        for (int i = 0; i < 10000 && !g.have_pending && timeout_ms > 0; ++i) {
+            if (poll(&pfd, 1, timeout_ms) <= 0) break;
+            udpm_rx_drain(g.rx, on_datagram, NULL);
+        }
+        return take_pending(out);
+    }
+    struct pollfd pfd = {.fd = lcm_get_fileno(g.lcm), .events = POLLIN, .revents = 0};
     /* Drain: LCM's receive queue drops the newest message when it is full. */
     for (int i = 0; i < 10000; ++i) {
         int r = poll(&pfd, 1, (i == 0 && !g.have_pending) ? timeout_ms : 0);
@@ -168,10 +216,16 @@ int fw_lcm_open(const char *url, int num_joints, fw_port *port)
     g.filter.n = num_joints;
     g.lcm = lcm_create(url);
     if (!g.lcm) return -1;
-    if (!lcm_subscribe(g.lcm, "CTRL_RESET", on_reset, NULL)) return -1;
-    if (!port) return 0;
-    if (!lcm_subscribe(g.lcm, "ARM_STATE", on_state, NULL)) return -1;
-    fill_port(port);
+    g.hear_states = port != NULL;
+    if (udpm_rx_handles(url)) {
+        char why[160];
+        g.rx = udpm_rx_open(url, why, sizeof why);
+        if (!g.rx) return -1;
+    } else {
+        if (!lcm_subscribe(g.lcm, "CTRL_RESET", on_reset, NULL)) return -1;
+        if (port && !lcm_subscribe(g.lcm, "ARM_STATE", on_state, NULL)) return -1;
+    }
+    if (port) fill_port(port);
     return 0;
 }
 
@@ -187,13 +241,7 @@ int fw_lcm_open_sink(fw_lcm_sink sink, void *user, int num_joints, fw_port *port
 
 int fw_lcm_take_resets(int drain)
 {
-    if (drain && g.lcm) {
-        struct pollfd pfd = {.fd = lcm_get_fileno(g.lcm), .events = POLLIN, .revents = 0};
-        for (int i = 0; i < 1000; ++i) {
-            if (poll(&pfd, 1, 0) <= 0 || !(pfd.revents & POLLIN)) break;
-            if (lcm_handle(g.lcm) != 0) break;
-        }
-    }
+    if (drain && g.lcm) drain_now();
     const int r = g.resets_pending;
     g.resets_pending = 0;
     return r;
@@ -201,6 +249,8 @@ int fw_lcm_take_resets(int drain)
 
 void fw_lcm_close(void)
 {
+    if (g.rx) udpm_rx_close(g.rx);
+    g.rx = NULL;
     if (g.lcm) lcm_destroy(g.lcm);
     g.lcm = NULL;
 }

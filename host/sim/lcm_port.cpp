@@ -1,6 +1,10 @@
 #include "lcm_port.hpp"
 
+#include <poll.h>
+
 #include <Eigen/Core>
+#include <chrono>
+#include <cstring>
 #include <iterator>
 #include <stdexcept>
 
@@ -10,14 +14,38 @@
 
 namespace rcs_sim {
 
-LcmPort::LcmPort(const std::string& url, int n, bool tendons) : lcm_(url), n_(n) {
+// On a udpm:// URL (LCM's default) the commands come in through udpm_rx:
+// liblcm 1.3.1 would give the subscribing instance a receive thread that wakes
+// on every message of the group and hands each to handle() through a pipe.
+// The LCM instance then only publishes. Other providers subscribe.
+LcmPort::LcmPort(const std::string& url, int n, bool tendons) : lcm_(url), tendons_(tendons), n_(n) {
   if (!lcm_.good()) throw std::runtime_error("cannot open LCM for the port (url '" + url + "')");
   state_.num_joints = n;
+  if (udpm_rx_handles(url.c_str())) {
+    char why[160];
+    rx_ = udpm_rx_open(url.c_str(), why, sizeof why);
+    if (!rx_) throw std::runtime_error(std::string("cannot open LCM for the port: ") + why);
+    return;
+  }
   // LCM's C subscription: the C++ member-function one (lcm-cpp-impl.hpp,
   // LCM 1.3.1) is reported by UBSan as a member access through an invalid
   // vptr on every message; a plain trampoline with `this` is not.
   if (tendons) lcm_subscribe(lcm_.getUnderlyingLCM(), "TENDON_COMMAND", &LcmPort::on_tendon_command, this);
   else lcm_subscribe(lcm_.getUnderlyingLCM(), "ARM_COMMAND", &LcmPort::on_arm_command, this);
+}
+
+LcmPort::~LcmPort() {
+  if (rx_) udpm_rx_close(rx_);
+}
+
+int LcmPort::fd() const { return rx_ ? udpm_rx_fd(rx_) : lcm_.getFileno(); }
+
+void LcmPort::on_datagram(const char* channel, const uint8_t* data, uint32_t size, int64_t, void* self) {
+  auto* p = static_cast<LcmPort*>(self);
+  if (std::strcmp(channel, p->tendons_ ? "TENDON_COMMAND" : "ARM_COMMAND") != 0) return;
+  ++p->taken_;
+  if (p->tendons_) take_tendon_command(data, size, *p->sink_, &p->c_);
+  else take_arm_command(data, size, p->n_, *p->sink_, &p->c_);
 }
 
 void LcmPort::send_state(const StateSample& s) {
@@ -29,6 +57,19 @@ void LcmPort::send_state(const StateSample& s) {
 // messages carry the whole state seq: awaited_seq is not needed.
 int LcmPort::receive(int timeout_ms, int64_t /*awaited_seq*/, const CommandSink& sink) {
   sink_ = &sink;
+  if (rx_) {  // the group's other messages wake the poll too: wait for a command
+    taken_ = 0;
+    const auto deadline = std::chrono::steady_clock::now() + std::chrono::milliseconds(timeout_ms);
+    int r = udpm_rx_drain(rx_, &LcmPort::on_datagram, this);
+    while (r >= 0 && taken_ == 0) {
+      const auto left = std::chrono::duration_cast<std::chrono::milliseconds>(deadline - std::chrono::steady_clock::now());
+      pollfd p = {udpm_rx_fd(rx_), POLLIN, 0};
+      if (left.count() <= 0 || poll(&p, 1, static_cast<int>(left.count())) <= 0) break;
+      r = udpm_rx_drain(rx_, &LcmPort::on_datagram, this);
+    }
+    sink_ = nullptr;
+    return r < 0 ? -1 : taken_ > 0 ? 1 : 0;
+  }
   int r = lcm_.handleTimeout(timeout_ms);
   const int first = r;
   while (r > 0) r = lcm_.handleTimeout(0);

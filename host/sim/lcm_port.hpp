@@ -12,6 +12,7 @@
 #include <vector>
 
 #include "port.hpp"
+#include "udpm_rx.h"
 #include "rcs/arm_state_t.hpp"
 
 namespace rcs_sim {
@@ -31,15 +32,20 @@ class LcmPort : public Port {
   // n joints; tendons: the commands carry the 2 tendon tensions.
   LcmPort(const std::string& url, int n, bool tendons);
   const char* name() const override { return "LCM"; }
-  int fd() const override { return lcm_.getFileno(); }
+  ~LcmPort() override;
+  int fd() const override;
   void send_state(const StateSample& s) override;
   int receive(int timeout_ms, int64_t awaited_seq, const CommandSink& sink) override;
 
  private:
   static void on_arm_command(const lcm_recv_buf_t* rbuf, const char* channel, void* self);
   static void on_tendon_command(const lcm_recv_buf_t* rbuf, const char* channel, void* self);
+  static void on_datagram(const char* channel, const uint8_t* data, uint32_t size, int64_t recv_utime, void* self);
 
-  mutable lcm::LCM lcm_;
+  mutable lcm::LCM lcm_;         // publishes; subscribes only off udpm
+  udpm_rx* rx_ = nullptr;        // udpm: the commands, read here (lcm_port.cpp)
+  const bool tendons_;
+  int taken_ = 0;                // commands dispatched by the current receive()
   const int n_;
   rcs::arm_state_t state_{};
   std::vector<uint8_t> buf_;

@@ -6,7 +6,7 @@ $(OBJ)/tests/unit/test_sim_port.o: tests/unit/test_sim_port.cpp | $(LCM_GEN_STAM
 	@mkdir -p $(dir $@)
 	$(CXX) $(CXXFLAGS) $(HOST_LCM_CXXFLAGS) $(HOST_INC) -Ihost/sim -c $< -o $@
 
-$(TEST_SIM_PORT): $(OBJ)/tests/unit/test_sim_port.o $(OBJ)/host/sim/lcm_port.o
+$(TEST_SIM_PORT): $(OBJ)/tests/unit/test_sim_port.o $(OBJ)/host/sim/lcm_port.o $(UDPM_RX_OBJ)
 	@mkdir -p $(dir $@)
 	$(CXX) $(LDFLAGS) $^ $(LCM_LIBS) -lgtest_main -lgtest -pthread -o $@
 

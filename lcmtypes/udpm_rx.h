@@ -22,6 +22,10 @@
 #include <stddef.h>
 #include <stdint.h>
 
+#ifdef __cplusplus
+extern "C" {
+#endif
+
 typedef struct udpm_rx udpm_rx;
 
 /* One complete message: channel, payload, receive time (us since the epoch). */
@@ -50,3 +54,7 @@ int64_t udpm_rx_bad(const udpm_rx *rx);
 int64_t udpm_rx_dropped(const udpm_rx *rx);
 
 void udpm_rx_close(udpm_rx *rx);
+
+#ifdef __cplusplus
+}
+#endif
