@@ -91,11 +91,9 @@ run: deps
 	done
 	$(PY) host/tools/run_main.py --out $(OUT)
 
-# The unit tests are built by run_tests.py beside the first VM tests, which
-# need only `all`.
 test: deps
-	@$(MAKE) --no-print-directory all
-	$(PY) tests/run_tests.py --build $(BUILD) --make-tests
+	@$(MAKE) --no-print-directory all tests
+	$(PY) tests/run_tests.py --build $(BUILD)
 
 # The edit-compile-test loop: the unit tests and the closed loops over LCM.
 check: deps

@@ -9,7 +9,6 @@ import os
 import re
 import subprocess
 import sys
-import threading
 import time
 from pathlib import Path
 
@@ -25,9 +24,6 @@ def main():
                     + " (default: " + ",".join(DEFAULT_STAGES) + "; .ci/run adds asan,fuzz)")
     ap.add_argument("--asan-build", default=None, help="build folder of the asan stage (default: BUILD-asan)")
     ap.add_argument("--fuzz-seconds", type=int, default=30, help="run time of each fuzz target")
-    ap.add_argument("--make-tests", action="store_true",
-                    help="build the unit tests (make tests) here, while the VM tests that need only `make all` "
-                         "run (make test passes it)")
     ap.add_argument("--check", action="store_true",
                     help="the edit-compile-test loop (make check): the unit stage and the closed loops over LCM only")
     # 3 lanes (two VMs at once) measured slower on 2 shared cores: a starved
@@ -43,37 +39,21 @@ def main():
         ap.error(f"unknown stages {sorted(unknown)}")
     passed = failed = 0
     t0 = time.monotonic()
-    lanes, vm_chain, built = [], None, True
+    lanes = []
     if "integration" in stages:
         k = a.k or ("not realtime" if a.check else None)
         groups = lane_groups(CHECK_PATHS if a.check else INTEGRATION_PATHS, a.lanes)
         print(f"== integration (pytest, {len(groups)} lane{'s' if len(groups) > 1 else ''})", flush=True)
         # the VM lanes first, beside the unit tests: they are the longest and
         # need nothing of them, and the gtest binaries run one at a time
-        if a.make_tests and len(groups) > 1:
-            early = [f for f in groups[1] if Path(f).name in EARLY_VM]
-            vm_chain = VmChain(build, k, early, [f for f in groups[1] if f not in early])
-            lanes = start_lanes(build, k, groups[2:], first=2)
-        else:
-            lanes = start_lanes(build, k, groups[1:], first=1)
-    if a.make_tests:
-        t1 = time.monotonic()
-        print("== make tests", flush=True)
-        built = make(build, "tests")
-        print(f"   {'built' if built else 'FAILED'} in {time.monotonic() - t1:.0f} s", flush=True)
-        if vm_chain:
-            vm_chain.built(built)
-        if not built:
-            failed += 1
-            stages = [x for x in stages if x != "unit"]
+        lanes = start_lanes(build, k, groups[1:], first=1)
     if "unit" in stages:
         n_pass, n_fail = run_gtests(build)
         passed += n_pass
         failed += n_fail
     if "integration" in stages:
-        if built:
-            lanes = start_lanes(build, k, groups[:1]) + lanes
-        n_pass, n_fail = finish_integration(lanes + (vm_chain.finish() if vm_chain else []))
+        lanes = start_lanes(build, k, groups[:1]) + lanes
+        n_pass, n_fail = finish_integration(lanes)
         passed += n_pass
         failed += n_fail
     # After the normal suite, so they do not slow it down.
@@ -121,10 +101,9 @@ def lane_groups(paths, lanes):
     return [[x for x in paths if x != VM_PATHS[0]]] + vm_groups
 
 
-def start_lanes(build, k, groups, first=0, nice=10):
+def start_lanes(build, k, groups, first=0):
     """A pytest process per group of paths; lane numbers from first (lane 0
-    runs the non-VM tests, the VM lanes run at `nice`). Output goes to files
-    (a lane may wait a long time before it is read)."""
+    runs the non-VM tests, the VM lanes run at nice 10)."""
     env = dict(os.environ, RCS_BUILD=str(build), PYTHONDONTWRITEBYTECODE="1")
     procs = []
     (build / "pytest-tmp").mkdir(parents=True, exist_ok=True)
@@ -137,68 +116,15 @@ def start_lanes(build, k, groups, first=0, nice=10):
         # the VM lanes at nice 10: their lockstep runs wait out a slow tick, while
         # the real-time runs of the first lane need a core when their deadline
         # comes (SCHED_IDLE starved a guest's boot to minutes under a build)
-        lane_nice = nice if i > 0 else 0
-        procs.append((group, subprocess.Popen(cmd, env=env, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
-                                              preexec_fn=(lambda: os.nice(lane_nice)) if lane_nice else None)))
+        procs.append((group, subprocess.Popen(cmd, env=env, stdout=subprocess.PIPE, stderr=subprocess.PIPE,
+                                              text=True, preexec_fn=(lambda: os.nice(10)) if i > 0 else None)))
     return procs
-
-
-class VmChain:
-    """The first VM lane when the unit tests are built beside it: the early
-    files (they need only `make all`) start at once, at nice 0 while the build
-    runs (no real-time test runs yet), then at nice 10; the late files start
-    when both the build and the early files are done."""
-
-    def __init__(self, build, k, early, late):
-        self.args, self.late = (build, k), late
-        self.procs = start_lanes(build, k, [early], first=1, nice=0) if early else []
-        self.ok = threading.Event()
-        self.built_ok = False
-        self.thread = threading.Thread(target=self._then_late, daemon=True)
-        self.thread.start()
-
-    def built(self, ok):
-        for _, p in self.procs:
-            renice_tree(p.pid, 10)
-        self.built_ok = ok
-        self.ok.set()
-
-    def _then_late(self):
-        for _, p in list(self.procs):
-            p.result = p.communicate()   # read as it comes: a full pipe would stall the lane
-        self.ok.wait()
-        if self.late and self.built_ok:
-            self.procs += start_lanes(*self.args, [self.late], first=2)
-
-    def finish(self):
-        self.ok.set()
-        self.thread.join()
-        return self.procs
-
-
-def renice_tree(pid, nice):
-    """pid and its descendants to the given nice value (qemu and its helpers)."""
-    children = {}
-    for st in Path("/proc").glob("[0-9]*/stat"):
-        try:
-            f = st.read_text().rsplit(")", 1)[1].split()
-            children.setdefault(int(f[1]), []).append(int(st.parent.name))
-        except (OSError, IndexError, ValueError):
-            continue
-    todo = [pid]
-    while todo:
-        p = todo.pop()
-        try:
-            os.setpriority(os.PRIO_PROCESS, p, nice)
-        except OSError:
-            pass
-        todo += children.get(p, [])
 
 
 def finish_integration(procs):
     passed = failed = 0
     for group, p in procs:
-        out, err = getattr(p, "result", None) or p.communicate()
+        out, err = p.communicate()
         print(f"-- {' '.join(group)}")
         print(out[-20000:], err[-4000:])
         m = re.search(r"(\d+) passed", out)
@@ -221,12 +147,8 @@ def rel(path):
 
 
 def make(build, *args):
-    """Runs make on tests/fuzz/rules.mk targets: its own make (no jobserver of
-    a parent make), with the parent's command-line variables (CC=...)."""
+    """Runs make on tests/fuzz/rules.mk targets (its own make: no jobserver of a parent make)."""
     env = {k: v for k, v in os.environ.items() if k not in ("MAKEFLAGS", "MFLAGS", "MAKELEVEL")}
-    flags = os.environ.get("MAKEFLAGS", "")
-    if " -- " in f" {flags}":
-        env["MAKEFLAGS"] = "-- " + f" {flags}".split(" -- ", 1)[1]
     jobs = str(os.cpu_count() or 2)
     p = subprocess.run(["make", "--no-print-directory", "-C", str(ROOT), f"-j{jobs}", f"BUILD={rel(build)}", *args],
                        env=env, capture_output=True, text=True)
@@ -285,9 +207,6 @@ def run_fuzz(build, seconds):
 STAGES = ("unit", "integration", "asan", "fuzz")
 INTEGRATION_PATHS = ("tests/integration", "tests/hil", "tests/mcu")
 VM_PATHS = ("tests/hil",)
-# VM test files that need only `make all` (rcs-fw, rcs-sim, rcs-logger): with
-# --make-tests they run while the unit tests are built.
-EARLY_VM = ("test_hil_fault_matrix.py",)
 # Rough seconds of each VM test file, to balance the VM lanes (the fault
 # matrix boots one VM per robot; the rest one or two each).
 VM_COST = {"test_hil_fault_matrix.py": 360, "test_hil_can_faults.py": 180, "test_hil_closed_loop.py": 130,
