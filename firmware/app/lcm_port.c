@@ -5,6 +5,7 @@
 #include <math.h>
 #include <poll.h>
 #include <string.h>
+#include <time.h>
 
 #include "lcm_decode.h"
 #include "udpm_rx.h"
@@ -129,6 +130,13 @@ static void drain_now(void)
     }
 }
 
+static int64_t now_ms(void)
+{
+    struct timespec ts;
+    clock_gettime(CLOCK_MONOTONIC, &ts);
+    return (int64_t)ts.tv_sec * 1000 + ts.tv_nsec / 1000000;
+}
+
 static int take_pending(fw_state *out)
 {
     if (!g.have_pending) return 0;
@@ -145,9 +153,11 @@ static int poll_state(fw_port *p, fw_state *out, int64_t timeout_us)
     if (g.rx) {
         struct pollfd pfd = {.fd = udpm_rx_fd(g.rx), .events = POLLIN, .revents = 0};
         udpm_rx_drain(g.rx, on_datagram, NULL);
-        /* not woken by the group's other messages: wait until a state came */
-        for (int i = 0; i < 10000 && !g.have_pending && timeout_ms > 0; ++i) {
-            if (poll(&pfd, 1, timeout_ms) <= 0) break;
+        /* the group's other messages wake the poll too: wait until a state
+         * came or the timeout is over */
+        const int64_t end_ms = now_ms() + timeout_ms;
+        for (int left = timeout_ms; !g.have_pending && left > 0; left = (int)(end_ms - now_ms())) {
+            if (poll(&pfd, 1, left) <= 0) break;
             udpm_rx_drain(g.rx, on_datagram, NULL);
         }
         return take_pending(out);
