@@ -185,10 +185,6 @@ def run_case(row, cmd, out, timeout_s, metrics, keep_logs, in_worker=False):
             row.update(status="timeout", rc=rc, error=f"no result within the timeout of {timeout_s:g} s",
                        wall_s=round(_time.monotonic() - t0, 3))
             return row
-
-        class _Done:
-            returncode = rc
-        p = _Done()
     else:
         try:
             p = _sp.Popen(full, stdout=_sp.PIPE, stderr=_sp.PIPE, text=True, preexec_fn=_die_with_parent)
@@ -211,14 +207,15 @@ def run_case(row, cmd, out, timeout_s, metrics, keep_logs, in_worker=False):
             row.update(status="timeout", rc=p.returncode, error=f"no result within the timeout of {timeout_s:g} s",
                        wall_s=round(_time.monotonic() - t0, 3))
             return row
+        rc = p.returncode
     row["wall_s"] = round(_time.monotonic() - t0, 3)
-    row["rc"] = p.returncode
+    row["rc"] = rc
     (folder / "stdout.txt").write_text(stdout)
     (folder / "stderr.txt").write_text(stderr)
-    row["status"] = RUN_STATUS.get(p.returncode, "failed")
+    row["status"] = RUN_STATUS.get(rc, "failed")
     if row["status"] in ("failed", "bad_input"):
         lines = [ln for ln in stderr.strip().splitlines() if ln.strip()]
-        row["error"] = (lines[-1] if lines else f"exit {p.returncode}")[:500]
+        row["error"] = (lines[-1] if lines else f"exit {rc}")[:500]
     summary = folder / "summary.json"
     if row["status"] in ("ok", "fault"):
         try:
