@@ -556,10 +556,11 @@ int fw_can_rx_command(fw_can_rx *rx, const fw_can_frame *f, int64_t ref_seq, fw_
         rx->command.mode = FW_MODE_TORQUE;
     if (mode == (uint32_t)FW_MODE_SAFE)
         rx->command.mode = FW_MODE_SAFE;
-    int64_t back = (ref_seq - (int64_t)echo) % 16;
-    if (back < 0)
-        back += 16;
-    rx->command.state_seq = ref_seq - back;
+    /* The newest seq at or before ref_seq whose low 4 bits are echo, in
+     * modular arithmetic: ref_seq comes off the wire and may sit at either
+     * end of int64. */
+    const uint64_t back = ((uint64_t)ref_seq - echo) & 15u;
+    rx->command.state_seq = (int64_t)((uint64_t)ref_seq - back);
     for (int i = i0; i < i1; ++i) {
         if (tendon)
             rx->command.tension_n[i] = v[i];

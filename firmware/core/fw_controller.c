@@ -148,8 +148,11 @@ static void frozen_update(const fw_ctrl_config *c, fw_ctrl_data *d, const fw_sta
     }
     double moved = 0.0;
     for (int i = 0; i < s->n; ++i) moved += fabs(s->qd_rad_s[i]);
+    /* s->seq > d->last.seq, but the int64 difference can overflow (any seq
+     * arrives off the wire); the unsigned one is exact. */
+    const uint64_t ticks = (uint64_t)s->seq - (uint64_t)d->last.seq;
     d->frozen_run++;
-    d->frozen_motion_rad += moved * c->period_s * (double)(s->seq - d->last.seq);
+    d->frozen_motion_rad += moved * c->period_s * (double)ticks;
 }
 
 static int frozen(const fw_ctrl_config *c, const fw_ctrl_data *d)

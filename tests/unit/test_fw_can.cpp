@@ -618,6 +618,34 @@ TEST(Codec, CommandDecodeErrors)
     EXPECT_EQ(fw_can_rx_command(&rx, &g[0], 52, &out), FW_CAN_E_DLC);
 }
 
+TEST(Codec, CommandSeqIsRecoveredAtBothEndsOfInt64)
+{
+    // The 4-bit echo names the newest seq at or before the reference whose
+    // low bits match; near INT64_MIN that seq wraps to the top (mod 2^64).
+    auto c = cfg_of(FW_CAN_ROBOT_ARM2, FW_CAN_CLASSIC);
+    struct Case { int64_t state_seq, ref_seq, want; };
+    const Case cases[] = {
+        {INT64_MAX, INT64_MAX, INT64_MAX},
+        {INT64_MAX - 20, INT64_MAX, INT64_MAX - 4},   // echo 0xb, ref ends in 0xf: 4 back
+        {INT64_MIN, INT64_MIN + 3, INT64_MIN},
+        {INT64_MAX, INT64_MIN + 3, INT64_MAX},                 // echo 15 > ref's 3: wraps
+    };
+    for (const Case &k : cases) {
+        fw_can_rx rx;
+        ASSERT_EQ(fw_can_rx_init(&rx, &c), 0);
+        fw_command cmd{}, out{};
+        cmd.n = 2;
+        cmd.state_seq = k.state_seq;
+        fw_can_frame f[FW_CAN_MAX_FRAMES];
+        int nf = 0;
+        ASSERT_EQ(fw_can_encode_command(&c, &cmd, 1, f, FW_CAN_MAX_FRAMES, &nf), 0);
+        int rc = FW_CAN_OK;
+        for (int i = 0; i < nf; ++i) rc = fw_can_rx_command(&rx, &f[i], k.ref_seq, &out);
+        ASSERT_EQ(rc, FW_CAN_READY);
+        EXPECT_EQ(out.state_seq, k.want) << k.state_seq << " " << k.ref_seq;
+    }
+}
+
 TEST(Codec, ConfigurationChecks)
 {
     auto c = cfg_of(FW_CAN_ROBOT_XJOINT, FW_CAN_CLASSIC, 7);

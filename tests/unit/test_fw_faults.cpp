@@ -241,6 +241,23 @@ TEST_F(Faults, FrozenStateWhenQStopsWhileQdSaysTheJointsMove)
     EXPECT_EQ(1, fw_ctrl_reset(&c, &d));
 }
 
+TEST_F(Faults, FrozenRunCountsASeqJumpAcrossTheWholeInt64Range)
+{
+    // Sequence numbers come off the wire: a repeat of q from seq -2^63 to
+    // 2^63 - 1 spans 2^64 - 1 ticks, which int64 cannot hold.
+    c.frozen_ticks = 20;
+    c.frozen_motion_rad = 1e-3;
+    ASSERT_EQ(0, fw_ctrl_init(&c, &d));
+    fw_state s = state(0);
+    s.seq = INT64_MIN;
+    s.qd_rad_s[0] = 0.5;
+    fw_ctrl_tick(&c, &d, &s, &cmd);
+    s.seq = INT64_MAX;
+    fw_ctrl_tick(&c, &d, &s, &cmd);
+    EXPECT_EQ(1, d.frozen_run);
+    EXPECT_DOUBLE_EQ(0.5 * 1e-3 * 18446744073709551615.0, d.frozen_motion_rad);
+}
+
 TEST_F(Faults, TorqueLimitAfterTheClampActsLongerThanTheLimit)
 {
     for (int i = 0; i < 2; ++i) c.smc.K[i] = 1e6;   // saturates far from the setpoint
