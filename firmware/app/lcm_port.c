@@ -172,13 +172,23 @@ static int poll_state(fw_port *p, fw_state *out, int64_t timeout_us)
     return take_pending(out);
 }
 
+/* Rounded to the microsecond and clamped to int64 (a state's time comes off
+ * the wire, and a cast of an out-of-range double is undefined). */
+static int64_t to_us(double t_s)
+{
+    const double us = t_s * 1e6 + (t_s >= 0 ? 0.5 : -0.5);
+    if (!(us > -9.2233720368547758e18)) return INT64_MIN;   /* also NaN */
+    if (us >= 9.2233720368547758e18) return INT64_MAX;
+    return (int64_t)us;
+}
+
 static int send_tendon_command(fw_port *p, const fw_command *cmd)
 {
     rcs_tendon_command_t m;
     memset(&m, 0, sizeof m);
     m.seq = g.command_seq++;
     m.state_seq = cmd->state_seq;
-    m.t_us = (int64_t)(cmd->t_s * 1e6 + (cmd->t_s >= 0 ? 0.5 : -0.5));
+    m.t_us = to_us(cmd->t_s);
     m.num_tendons = cmd->num_tendons;
     m.mode = cmd->mode == FW_MODE_SAFE ? RCS_TENDON_COMMAND_T_MODE_SAFE : RCS_TENDON_COMMAND_T_MODE_TENSION;
     for (int i = 0; i < FW_MAX_TENDONS; ++i) m.tension_n[i] = cmd->tension_n[i];
@@ -198,7 +208,7 @@ static int send_command(fw_port *p, const fw_command *cmd)
     memset(&m, 0, sizeof m);
     m.seq = g.command_seq++;
     m.state_seq = cmd->state_seq;
-    m.t_us = (int64_t)(cmd->t_s * 1e6 + (cmd->t_s >= 0 ? 0.5 : -0.5));
+    m.t_us = to_us(cmd->t_s);
     m.num_joints = cmd->n;
     m.mode = cmd->mode == FW_MODE_SAFE ? RCS_ARM_COMMAND_T_MODE_SAFE : RCS_ARM_COMMAND_T_MODE_TORQUE;
     for (int i = 0; i < FW_MAX_JOINTS; ++i) m.tau_nm[i] = cmd->tau_nm[i];
@@ -265,10 +275,6 @@ void fw_lcm_close(void)
     g.lcm = NULL;
 }
 
-static int64_t to_us(double t_s)
-{
-    return (int64_t)(t_s * 1e6 + (t_s >= 0 ? 0.5 : -0.5));
-}
 
 void fw_lcm_publish_tendon_setpoint(const fw_ctrl_data *d, int output)
 {
