@@ -26,6 +26,7 @@ import numpy as np
 
 # The one LCM log reader, shared with the rcs package (rcs.log).
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "python" / "rcs"))
+from lcmfixed import fixed_decoder, parse_lcm  # noqa: E402
 from lcmlog import LogError, LogReader  # noqa: E402
 
 REPO_ROOT = Path(__file__).resolve().parents[2]
@@ -93,6 +94,19 @@ def load_bindings(gen_dir=None):
                             f"re-{hint}")
     _bindings[gen_dir] = (by_fp, by_name)
     return by_fp, by_name
+
+
+_decoders = {}
+
+
+def _decoder(cls):
+    """cls's decode: one struct.unpack a message when lcmtypes/ lays it out
+    with a fixed size (lcmfixed.py), else lcm-gen's."""
+    if cls not in _decoders:
+        lcm = REPO_ROOT / "lcmtypes" / f"{cls.__name__}.lcm"
+        fields = parse_lcm(lcm.read_text()).get(cls.__name__) if lcm.is_file() else None
+        _decoders[cls] = fixed_decoder(cls, fields) or cls.decode
+    return _decoders[cls]
 
 
 def _type_name(cls):
@@ -213,7 +227,7 @@ def _read_log(path, gen_dir, strict, progress):
                 err["first_fingerprint"] = err["first_fingerprint"] or ev.data[:8].hex()
                 continue
             try:
-                msgs[ev.channel].append(cls.decode(ev.data))
+                msgs[ev.channel].append(_decoder(cls)(ev.data))
             except Exception:                 # struct.error etc. on a garbled body
                 err = errors.setdefault(ev.channel, dict(wrong_fingerprint=0, undecodable=0, first_fingerprint=None))
                 err["undecodable"] += 1
@@ -305,8 +319,10 @@ def _layer_ratio(seqs, t, setpoints, params, nj, settle_s):
     phi = [params.get(f"Phi_{j + 1}") for j in range(nj)]
     if not all(p and p > 0 for p in phi):
         return None
-    s = np.array([np.abs(setpoints[k].s[:nj]) / phi if k in setpoints else [math.nan] * nj for k, tk
-                  in zip(seqs, t) if tk >= settle_s], float)
+    none = [math.nan] * nj
+    s = np.array([setpoints[k].s[:nj] if k in setpoints else none for k, tk in zip(seqs, t) if tk >= settle_s],
+                 float).reshape(-1, nj)
+    s = np.abs(s) / np.array(phi, float)
     return float(np.nanmax(s)) if s.size and not np.all(np.isnan(s)) else None
 
 

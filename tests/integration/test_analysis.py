@@ -19,6 +19,7 @@ TOOLS = REPO / "host" / "tools"
 sys.path.insert(0, str(TOOLS))
 sys.path.insert(0, str(REPO / "host" / "python" / "rcs"))
 import analyze_run as ar  # noqa: E402
+import lcmfixed  # noqa: E402
 import lcmlog  # noqa: E402
 
 FS = 1000.0
@@ -170,6 +171,76 @@ def test_reader_errors(tmp_path):
             r = lcmlog.LogReader(p, strict=False)
             assert [e.data for e in r] == [b"abcd", b"efgh"]
         assert r.truncated and r.events_read == 2
+
+
+def test_reader_gives_the_same_events_across_chunk_boundaries(tmp_path, monkeypatch):
+    evs = [(k, 10 * k, "A" * (1 + k % 5), bytes(range(k % 7)) * (k % 11)) for k in range(60)]
+    p = write_log(tmp_path / "a.lcmlog", evs)
+    cut = tmp_path / "cut.lcmlog"
+    cut.write_bytes(p.read_bytes()[:-3])
+    for chunk in (1, 7, 33, 1 << 20):                # an event split anywhere, or all in one read
+        monkeypatch.setattr(lcmlog, "CHUNK", chunk)
+        assert [tuple(e) for e in lcmlog.LogReader(p)] == evs, chunk
+        with pytest.warns(lcmlog.LogTruncatedWarning, match="event 59 cut after"):
+            assert [tuple(e) for e in lcmlog.LogReader(cut, strict=False)] == evs[:-1], chunk
+
+
+def random_message(cls, rng):
+    """An instance of a generated class with random values of each field's
+    type (its defaults say: int, float or a list of them; strings random)."""
+    m = cls()
+    for name in cls.__slots__:
+        v = getattr(m, name)
+        if isinstance(v, list):
+            setattr(m, name, [float(rng.normal()) if isinstance(x, float) else int(rng.integers(-100, 100))
+                              for x in v])
+        elif isinstance(v, float):
+            setattr(m, name, float(rng.normal()))
+        elif isinstance(v, bool):
+            setattr(m, name, bool(rng.integers(2)))
+        elif isinstance(v, int):
+            setattr(m, name, int(rng.integers(-100, 100)))
+        elif isinstance(v, str):
+            setattr(m, name, "x" * int(rng.integers(5)))
+    return m
+
+
+def test_fixed_decoders_agree_with_lcm_gen(gen_dir):
+    """Every type of lcmtypes/ that lcmfixed lays out decodes as lcm-gen's
+    decode does; the others (strings, variable arrays) are left to it."""
+    by_name = ar.load_bindings(gen_dir)[1]
+    rng = np.random.default_rng(3)
+    fixed = []
+    for lcm in sorted((REPO / "lcmtypes").glob("*.lcm")):
+        for name, fields in lcmfixed.parse_lcm(lcm.read_text()).items():
+            cls = by_name[name]
+            dec = lcmfixed.fixed_decoder(cls, fields)
+            assert (dec is None) == (fields is None), name
+            if dec is None:
+                continue
+            fixed.append(name)
+            for _ in range(20):
+                data = random_message(cls, rng).encode()
+                a, b = dec(data), cls.decode(data)
+                assert type(a) is cls
+                assert [getattr(a, f) for f in cls.__slots__] == [getattr(b, f) for f in cls.__slots__], name
+            with pytest.raises(Exception):       # one byte short: lcm-gen's decode, which raises
+                dec(data[:-1])
+            assert dec(data + b"\0").seq == cls.decode(data + b"\0").seq
+    assert {"arm_state_t", "arm_command_t", "arm_setpoint_t", "tendon_command_t"} <= set(fixed)
+    assert "param_set_t" not in fixed                # strings: no fixed size
+    # a layout that does not describe the class is refused
+    fields = lcmfixed.parse_lcm((REPO / "lcmtypes" / "arm_state_t.lcm").read_text())["arm_state_t"]
+    assert lcmfixed.fixed_decoder(by_name["arm_state_t"], fields[::-1]) is None
+    short = [fields[0], fields[1], ("int8_t", "num_joints", None)] + fields[3:]
+    assert lcmfixed.fixed_decoder(by_name["arm_state_t"], short) is None
+
+
+def test_parse_lcm_subset():
+    got = lcmfixed.parse_lcm("""package p; /* a */ struct a_t { int64_t seq; // c
+        double q[3]; const int8_t X = 1; } struct b_t { int32_t n; double v[n]; }
+        struct c_t { string s; } struct d_t { double m[2][2]; }""")
+    assert got == {"a_t": [("int64_t", "seq", None), ("double", "q", 3)], "b_t": None, "c_t": None, "d_t": None}
 
 
 LIBLCM_WRITER = r"""

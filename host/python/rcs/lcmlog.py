@@ -28,6 +28,7 @@ SELF_TEST_CHANNEL = "LCM_SELF_TEST"
 # header is garbage, and reading on would try to allocate it.
 MAX_CHANNEL_LEN = 1024
 MAX_DATA_LEN = 256 << 20
+CHUNK = 1 << 20
 
 
 class LogError(Exception):
@@ -89,15 +90,20 @@ class LogReader:
             yield from self._events(f)
 
     def _events(self, f):
-        offset, next_report = 0, 1 << 20
+        # The file is read in chunks of CHUNK bytes and parsed in place: buf
+        # holds the file's bytes from `base` on, pos is the next event's.
+        buf, base, pos, next_report = b"", 0, 0, 1 << 20
+        names = {}
         while True:
-            header = f.read(HEADER.size)
-            if not header:
-                return
-            if len(header) < HEADER.size:
-                self._truncated(offset, f"event header cut after {len(header)} of {HEADER.size} bytes")
-                return
-            sync, number, timestamp, chan_len, data_len = HEADER.unpack(header)
+            offset = base + pos
+            if len(buf) - pos < HEADER.size:
+                buf, base, pos = buf[pos:] + f.read(max(CHUNK, HEADER.size)), offset, 0
+                if not buf:
+                    return
+                if len(buf) < HEADER.size:
+                    self._truncated(offset, f"event header cut after {len(buf)} of {HEADER.size} bytes")
+                    return
+            sync, number, timestamp, chan_len, data_len = HEADER.unpack_from(buf, pos)
             if sync != SYNC_WORD:
                 raise LogError(self.path, offset,
                                f"bad sync word 0x{sync:08X} (expected 0x{SYNC_WORD:08X}): corrupt log, "
@@ -106,16 +112,22 @@ class LogReader:
                 raise LogError(self.path, offset,
                                f"absurd lengths (channel {chan_len}, data {data_len} bytes): corrupt log, "
                                f"{self.events_read} events read before it", self.events_read)
-            body = f.read(chan_len + data_len)
-            if len(body) < chan_len + data_len:
-                self._truncated(offset, f"event {number} cut after {len(body)} of {chan_len + data_len} "
-                                        f"channel+data bytes")
-                return
-            try:
-                channel = body[:chan_len].decode("utf-8")
-            except UnicodeDecodeError:
-                raise LogError(self.path, offset, "channel name is not UTF-8: corrupt log",
-                               self.events_read) from None
+            size = HEADER.size + chan_len + data_len
+            if len(buf) - pos < size:
+                buf, base, pos = buf[pos:] + f.read(max(CHUNK, size)), offset, 0
+                if len(buf) < size:
+                    self._truncated(offset, f"event {number} cut after {len(buf) - HEADER.size} of "
+                                            f"{chan_len + data_len} channel+data bytes")
+                    return
+            start = pos + HEADER.size
+            raw = buf[start:start + chan_len]
+            channel = names.get(raw)
+            if channel is None:
+                try:
+                    channel = names[raw] = raw.decode("utf-8")
+                except UnicodeDecodeError:
+                    raise LogError(self.path, offset, "channel name is not UTF-8: corrupt log",
+                                   self.events_read) from None
             # Gaps are judged on every event, the self-test included, since it
             # took a number too.
             if self.last_event_number is None:
@@ -123,15 +135,15 @@ class LogReader:
             elif number != self.last_event_number + 1:
                 self.event_number_gaps.append((self.last_event_number, number))
             self.last_event_number = number
-            offset += HEADER.size + chan_len + data_len
-            if self.progress and offset >= next_report:
-                self.progress(offset, self.size)
-                next_report = offset + (1 << 20)
+            pos += size
+            if self.progress and base + pos >= next_report:
+                self.progress(base + pos, self.size)
+                next_report = base + pos + (1 << 20)
             if channel == SELF_TEST_CHANNEL:
                 self.self_test_skipped += 1
                 continue
             self.events_read += 1
-            yield Event(number, timestamp, channel, body[chan_len:])
+            yield Event(number, timestamp, channel, buf[start + chan_len:start + chan_len + data_len])
 
     def _truncated(self, offset, what):
         message = (f"truncated last event ({what}; file ends at byte {self.size}), "
