@@ -83,6 +83,18 @@ static void maybe_flush(void)
  * buffer (recv_buf_size) must hold what comes during the nap. */
 static const struct timespec k_nap = {0, 5000000}, k_short_nap = {0, 1000000};
 
+/* The log file is created once the receiver listens, so that a script can
+ * start the publishers as soon as FILE exists. */
+static int open_log(const char *path)
+{
+    g_log = lcm_eventlog_create(path, "w");
+    if (!g_log) {
+        fprintf(stderr, "rcs-logger: cannot create %s\n", path);
+        return 1;
+    }
+    return 0;
+}
+
 /* udpm: the socket's queue, drained by recvmmsg. */
 static int record_udpm(udpm_rx *rx)
 {
@@ -100,7 +112,7 @@ static int record_udpm(udpm_rx *rx)
 }
 
 /* Any other provider: liblcm's queue of --queue messages. */
-static int record_lcm(const char *url, long queue)
+static int record_lcm(const char *url, long queue, const char *path)
 {
     lcm_t *lcm = lcm_create(url);
     if (!lcm) {
@@ -110,6 +122,10 @@ static int record_lcm(const char *url, long queue)
     lcm_subscription_t *sub = lcm_subscribe(lcm, ".*", on_message, NULL);
     if (!sub || lcm_subscription_set_queue_capacity(sub, (int)queue) != 0) {
         fprintf(stderr, "rcs-logger: cannot subscribe\n");
+        lcm_destroy(lcm);
+        return 1;
+    }
+    if (open_log(path) != 0) {
         lcm_destroy(lcm);
         return 1;
     }
@@ -143,7 +159,8 @@ static void usage(FILE *f)
             "Records every LCM message into FILE (lcm-logger's event-log format) until\n"
             "SIGINT or SIGTERM, so that nothing is dropped while it is busy: on udpm://\n"
             "(LCM's default) the socket's buffer holds what comes meanwhile, on other\n"
-            "providers a subscription queue of N messages (lcm-logger has 30).\n"
+            "providers a subscription queue of N messages (lcm-logger has 30). FILE is\n"
+            "created once the logger listens: a script can start publishing when it exists.\n"
             "  --lcm-url URL  LCM provider (default: $LCM_DEFAULT_URL or LCM's default);\n"
             "                 add recv_buf_size=4194304 for bursts\n"
             "  --queue N      other providers: messages held between liblcm's receive\n"
@@ -186,11 +203,6 @@ int main(int argc, char **argv)
         usage(stderr);
         return 2;
     }
-    g_log = lcm_eventlog_create(path, "w");
-    if (!g_log) {
-        fprintf(stderr, "rcs-logger: cannot create %s\n", path);
-        return 1;
-    }
     struct sigaction sa;
     memset(&sa, 0, sizeof sa);
     sa.sa_handler = on_signal;
@@ -202,7 +214,10 @@ int main(int argc, char **argv)
         udpm_rx *rx = udpm_rx_open(url, why, sizeof why);
         if (!rx) {
             fprintf(stderr, "rcs-logger: cannot open LCM: %s\n", why);
-            lcm_eventlog_destroy(g_log);
+            return 1;
+        }
+        if (open_log(path) != 0) {
+            udpm_rx_close(rx);
             return 1;
         }
         rc = record_udpm(rx);
@@ -213,7 +228,8 @@ int main(int argc, char **argv)
                     "recv_buf_size on the URL)\n", udpm_rx_dropped(rx));
         udpm_rx_close(rx);
     } else {
-        rc = record_lcm(url, queue);
+        rc = record_lcm(url, queue, path);
+        if (!g_log) return 1;
     }
     lcm_eventlog_destroy(g_log);
     if (!quiet)

@@ -7,7 +7,7 @@ setpoints, in order), and the figures of host/tools/analyze_run.py.
 What may differ, and why: the figures of wall time (CTRL_STATUS wall_us,
 compute_* and period_*, analyze_run's timing), and how often rcs-fw announced
 itself before its first state (CTRL_CONFIG, CTRL_STATUS every 100 ms of wall
-time while it waits; their seq follows) plus rcs-run's LOGGER_PROBE: the log's
+time while it waits; their seq follows) and, with lcm-logger, rcs-run's LOGGER_PROBE: the log's
 event counts (log_info).
 
 Exit: 0 all equal, 1 a scenario differs or a run failed, 2 bad input."""

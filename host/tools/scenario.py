@@ -46,11 +46,18 @@ class RunError(RuntimeError):
     pass
 
 
-def _wait_logger(url, path, timeout_s):
-    """Publishes LOGGER_PROBE until the log file grows: then lcm-logger listens."""
+def _wait_logger(url, path, timeout_s, created=False):
+    """Until the logger listens: rcs-logger creates its file then (created);
+    for lcm-logger, publishes LOGGER_PROBE until the log file grows."""
+    t_end = time.monotonic() + timeout_s
+    if created:
+        while time.monotonic() < t_end:
+            if path.exists():
+                return True
+            time.sleep(0.005)
+        return False
     peer = lcmnet.Peer(url)
     try:
-        t_end = time.monotonic() + timeout_s
         while time.monotonic() < t_end:
             peer.publish("LOGGER_PROBE", b"probe")
             time.sleep(0.05)
@@ -152,7 +159,7 @@ def run(log_path, fw_args, sim_args, build="build", duration_s=4.0, clock="locks
     logger = subprocess.Popen(logger_cmd, preexec_fn=rt,
                               env=env, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE)
     try:
-        if not _wait_logger(url, log_path, 10.0):
+        if not _wait_logger(url, log_path, 10.0, created=rcs_logger.exists()):
             raise RunError(f"{logger_cmd[0]} did not start (nothing logged after 10 s)")
         # Lockstep runs as fast as the CPUs allow; at a lower priority than the
         # logger, so a busy machine slows the run down instead of starving
@@ -175,7 +182,9 @@ def run(log_path, fw_args, sim_args, build="build", duration_s=4.0, clock="locks
             for p in (fw, sim):
                 p.kill()
             raise RunError(f"scenario timed out after {timeout_s} s: {' '.join(fw_cmd)}")
-        time.sleep(0.3)   # the logger flushes every 100 ms
+        # rcs-logger drains its socket when stopped; lcm-logger may still hold
+        # the last messages in its queue
+        time.sleep(0.05 if rcs_logger.exists() else 0.3)
     finally:
         _stop(programs)
         _stop([logger], signal.SIGINT)

@@ -25,15 +25,16 @@ echo 4194304 > /proc/sys/net/core/rmem_max
 # One phase with can_inject as the plant: NAME STALE_TICKS then can_inject's arguments.
 plant_phase() {
     name=$1; stale=$2; shift 2
+    rm -f /tmp/$name.lcmlog
     bin/rcs-logger --quiet /tmp/$name.lcmlog &
     LG=$!
-    sleep 0.5
+    until [ -e /tmp/$name.lcmlog ] || ! kill -0 $LG 2>/dev/null; do sleep 0.02; done   # rcs-logger creates its file once it listens
     fw --clock realtime --duration 10 --wait-state 10 --stale-ticks $stale ${FWX:-} 2> /tmp/fw_$name.txt &
     FW=$!
     sleep 0.5
     bin/can_inject --mode plant "$@" > /tmp/inj_$name.json
     rc=0; wait $FW || rc=$?; echo fw_${name}_rc=$rc
-    sleep 0.3
+    sleep 0.05   # the last datagrams through the loopback; the logger drains its socket on SIGINT
     kill -INT $LG; wait $LG || true
     N=$(echo $name | tr a-z A-Z)
     hil-block INJ-$N /tmp/inj_$name.json; hil-block FW-$N /tmp/fw_$name.txt; hil-block LOG-$N /tmp/$name.lcmlog
@@ -48,9 +49,10 @@ plant_phase s 20 --good 500 --silence-ms 100 --resume 200 --tail-ms 700 --bad 0
 # B's firmware waits up to 30 s for a state (rcs-run's VM lockstep timeout):
 # the junk burst lands in its queue ahead of the next state, and under TCG on
 # a loaded host working through it has taken longer than 2 s of wall time.
+rm -f /tmp/b.lcmlog
 bin/rcs-logger --quiet /tmp/b.lcmlog &
 LG=$!
-sleep 0.5
+until [ -e /tmp/b.lcmlog ] || ! kill -0 $LG 2>/dev/null; do sleep 0.02; done   # rcs-logger creates its file once it listens
 (export LD_PRELOAD=/hil/heap_probe.so RCS_HEAP_PROBE_OUT=/tmp/heap.txt; fw) 2> /tmp/fw_b.txt &
 FW=$!
 bin/can_inject --mode junk --after-states 5000 --timeout 200 > /tmp/inj_b.json &
@@ -59,6 +61,6 @@ sleep 0.5
 sim --quiet
 rc=0; wait $FW || rc=$?; echo fw_b_rc=$rc
 wait $INJ || true
-sleep 0.3
+sleep 0.05
 kill -INT $LG; wait $LG || true
 hil-block INJ-B /tmp/inj_b.json; hil-block FW-B /tmp/fw_b.txt; hil-block HEAP-B /tmp/heap.txt; hil-block LOG-B /tmp/b.lcmlog

@@ -19,15 +19,16 @@ echo 4194304 > /proc/sys/net/core/rmem_max
 
 cell() {   # NAME CLOCK DURATION SIM-INJECT-ARGS...
     name=$1; clock=$2; dur=$3; shift 3
+    rm -f /tmp/$name.lcmlog
     bin/rcs-logger --quiet /tmp/$name.lcmlog &
     LG=$!
-    sleep 0.3
+    until [ -e /tmp/$name.lcmlog ] || ! kill -0 $LG 2>/dev/null; do sleep 0.02; done   # rcs-logger creates its file once it listens
+    # rcs-sim starts its plant when it hears the firmware's CTRL_CONFIG
     bin/rcs-fw $FW_ARGS --clock $clock --duration $dur 2> /tmp/fw_$name.txt &
     FW=$!
-    sleep 0.3
     src=0; bin/rcs-sim $SIM_ARGS --clock $clock --duration $dur "$@" 2> /tmp/sim_$name.txt || src=$?
     frc=0; wait $FW || frc=$?
-    sleep 0.3
+    sleep 0.05   # the last datagrams through the loopback; the logger drains its socket on SIGINT
     kill -INT $LG; wait $LG || true
     echo "rc $name fw=$frc sim=$src"
     hil-block LOG-$name /tmp/$name.lcmlog; hil-block FW-$name /tmp/fw_$name.txt; hil-block SIM-$name /tmp/sim_$name.txt

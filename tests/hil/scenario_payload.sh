@@ -12,17 +12,18 @@ cd /hil
 export LCM_DEFAULT_URL="udpm://239.255.76.67:7667?ttl=0&recv_buf_size=4194304"
 # the logger keeps every message only if the kernel grants its receive buffer
 echo 4194304 > /proc/sys/net/core/rmem_max
+rm -f /tmp/run.lcmlog
 bin/rcs-logger --quiet /tmp/run.lcmlog &
 LG=$!
-if [ -x bin/candump ]; then bin/candump -L vcan0 > /tmp/can.log & CD=$!; fi
-sleep 0.5
+if [ -x bin/candump ]; then bin/candump -L vcan0 > /tmp/can.log & CD=$!; sleep 0.2; fi
+until [ -e /tmp/run.lcmlog ] || ! kill -0 $LG 2>/dev/null; do sleep 0.02; done   # rcs-logger creates its file once it listens
+# rcs-sim starts its plant when it hears the firmware's CTRL_CONFIG
 fw 2> /tmp/fw.txt &
 FW=$!
-sleep 0.5
 src=0; sim 2> /tmp/sim.txt || src=$?
 frc=0; wait $FW || frc=$?
 echo fw_rc=$frc; echo sim_rc=$src
-sleep 0.5
+sleep 0.05   # the last datagrams through the loopback; the logger drains its socket on SIGINT
 kill -INT $LG; wait $LG || true
 hil-block LOG /tmp/run.lcmlog; hil-block FW /tmp/fw.txt; hil-block SIM /tmp/sim.txt
 if [ -n "${CD:-}" ]; then kill $CD; wait $CD || true; hil-block CANDUMP /tmp/can.log; fi
