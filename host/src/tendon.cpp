@@ -14,57 +14,85 @@ namespace rcs {
 namespace {
 
 // ---- second-order forward mode --------------------------------------------------
-// A value with its exact gradient and Hessian in the n joint angles. Every
+// A value with its exact gradient and Hessian in the N joint angles. Every
 // function of alpha the model needs (bar poses, side and tendon lengths,
 // potentials) is evaluated once in this type; M is built from the gradients,
 // the Christoffel symbols of M, Z's derivative and the stiffness K from the
-// Hessians.
-using JVec = XVec;
-using JMat = XMat;
+// Hessians. N is fixed at compile time (2..6, dispatched on the robot's n):
+// small fixed-size products unroll, which makes a forward-dynamics call
+// several times cheaper than with run-time sizes.
+template <int N>
 struct Jet {
+  using Vec = Eigen::Matrix<double, N, 1>;
+  using Mat = Eigen::Matrix<double, N, N>;
   double v = 0;
-  JVec g;
-  JMat H;
+  Vec g;
+  Mat H;
 };
 
-Jet constant(double v, int n) { return Jet{v, JVec::Zero(n), JMat::Zero(n, n)}; }
-Jet variable(double v, int n, int i) {
-  Jet x = constant(v, n);
+template <int N>
+Jet<N> constant(double v) {
+  return Jet<N>{v, Jet<N>::Vec::Zero(), Jet<N>::Mat::Zero()};
+}
+template <int N>
+Jet<N> variable(double v, int i) {
+  Jet<N> x = constant<N>(v);
   x.g(i) = 1;
   return x;
 }
 // f(a) from f(a.v), f'(a.v), f''(a.v): chain rule to second order.
-Jet chain(const Jet& a, double f0, double f1, double f2) {
-  return Jet{f0, f1 * a.g, f1 * a.H + f2 * a.g * a.g.transpose()};
+template <int N>
+Jet<N> chain(const Jet<N>& a, double f0, double f1, double f2) {
+  return Jet<N>{f0, f1 * a.g, f1 * a.H + f2 * a.g * a.g.transpose()};
 }
-Jet operator+(const Jet& a, const Jet& b) { return Jet{a.v + b.v, a.g + b.g, a.H + b.H}; }
-Jet operator-(const Jet& a, const Jet& b) { return Jet{a.v - b.v, a.g - b.g, a.H - b.H}; }
-Jet operator-(const Jet& a) { return Jet{-a.v, -a.g, -a.H}; }
-Jet operator*(const Jet& a, const Jet& b) {
-  return Jet{a.v * b.v, a.v * b.g + b.v * a.g, a.v * b.H + b.v * a.H + a.g * b.g.transpose() + b.g * a.g.transpose()};
+template <int N>
+Jet<N> operator+(const Jet<N>& a, const Jet<N>& b) { return Jet<N>{a.v + b.v, a.g + b.g, a.H + b.H}; }
+template <int N>
+Jet<N> operator-(const Jet<N>& a, const Jet<N>& b) { return Jet<N>{a.v - b.v, a.g - b.g, a.H - b.H}; }
+template <int N>
+Jet<N> operator-(const Jet<N>& a) { return Jet<N>{-a.v, -a.g, -a.H}; }
+template <int N>
+Jet<N> operator*(const Jet<N>& a, const Jet<N>& b) {
+  return Jet<N>{a.v * b.v, a.v * b.g + b.v * a.g,
+                a.v * b.H + b.v * a.H + a.g * b.g.transpose() + b.g * a.g.transpose()};
 }
-Jet operator+(const Jet& a, double c) { return Jet{a.v + c, a.g, a.H}; }
-Jet operator+(double c, const Jet& a) { return a + c; }
-Jet operator-(const Jet& a, double c) { return Jet{a.v - c, a.g, a.H}; }
-Jet operator-(double c, const Jet& a) { return Jet{c - a.v, -a.g, -a.H}; }
-Jet operator*(double c, const Jet& a) { return Jet{c * a.v, c * a.g, c * a.H}; }
-Jet inverse(const Jet& b) { return chain(b, 1 / b.v, -1 / (b.v * b.v), 2 / (b.v * b.v * b.v)); }
-Jet operator/(const Jet& a, const Jet& b) { return a * inverse(b); }
-Jet operator/(double c, const Jet& b) { return c * inverse(b); }
-Jet sin(const Jet& a) { return chain(a, std::sin(a.v), std::cos(a.v), -std::sin(a.v)); }
-Jet cos(const Jet& a) { return chain(a, std::cos(a.v), -std::sin(a.v), -std::cos(a.v)); }
-Jet sqrt(const Jet& a) {
+template <int N>
+Jet<N> operator+(const Jet<N>& a, double c) { return Jet<N>{a.v + c, a.g, a.H}; }
+template <int N>
+Jet<N> operator+(double c, const Jet<N>& a) { return a + c; }
+template <int N>
+Jet<N> operator-(const Jet<N>& a, double c) { return Jet<N>{a.v - c, a.g, a.H}; }
+template <int N>
+Jet<N> operator-(double c, const Jet<N>& a) { return Jet<N>{c - a.v, -a.g, -a.H}; }
+template <int N>
+Jet<N> operator*(double c, const Jet<N>& a) { return Jet<N>{c * a.v, c * a.g, c * a.H}; }
+template <int N>
+Jet<N> inverse(const Jet<N>& b) { return chain(b, 1 / b.v, -1 / (b.v * b.v), 2 / (b.v * b.v * b.v)); }
+template <int N>
+Jet<N> operator/(const Jet<N>& a, const Jet<N>& b) { return a * inverse(b); }
+template <int N>
+Jet<N> operator/(double c, const Jet<N>& b) { return c * inverse(b); }
+template <int N>
+Jet<N> sin(const Jet<N>& a) { return chain(a, std::sin(a.v), std::cos(a.v), -std::sin(a.v)); }
+template <int N>
+Jet<N> cos(const Jet<N>& a) { return chain(a, std::cos(a.v), -std::sin(a.v), -std::cos(a.v)); }
+template <int N>
+Jet<N> sqrt(const Jet<N>& a) {
   const double s = std::sqrt(a.v);
   return chain(a, s, 0.5 / s, -0.25 / (s * a.v));
 }
-Jet asin(const Jet& a) {
+template <int N>
+Jet<N> asin(const Jet<N>& a) {
   const double q = 1 - a.v * a.v;
   return chain(a, std::asin(a.v), 1 / std::sqrt(q), a.v / (q * std::sqrt(q)));
 }
 // atan2(y, x) = theta0 + atan(p / q) with theta0 = atan2(y.v, x.v),
 // p = x.v y - y.v x, q = x.v x + y.v y (the vector turned back by theta0): p/q
 // is 0 at the point, where atan' = 1 and atan'' = 0.
-Jet atan2(const Jet& y, const Jet& x) { return std::atan2(y.v, x.v) + (x.v * y - y.v * x) / (x.v * x + y.v * y); }
+template <int N>
+Jet<N> atan2(const Jet<N>& y, const Jet<N>& x) {
+  return std::atan2(y.v, x.v) + (x.v * y - y.v * x) / (x.v * x + y.v * y);
+}
 
 // ---- the kinematics, once, for double and Jet ----------------------------------
 template <class T>
@@ -133,53 +161,95 @@ void check_alpha(const XJointRobot& m, const XVec& alpha, const char* who) {
   if (!alpha.allFinite()) throw std::invalid_argument(std::string(who) + ": alpha must be finite");
 }
 
+// A jet's value, gradient and Hessian at the run-time size n.
+struct Taylor {
+  double v = 0;
+  XVec g;
+  XMat H;
+};
+
 // Everything of eq. (1) and (10) at alpha, from one second-order pass.
 struct Terms {
-  KinT<Jet> k;
   XMat M;
   std::array<XMat, kMaxXJoints> dM;  // dM/dalpha_j
-  Jet Vs, Vg;                         // spring and gravity potentials
+  Taylor Vs, Vg;                      // spring and gravity potentials
+  Taylor ll, lr;                      // the tendon lengths
+  XVec dphi, dpsi;                    // d phi_i / d alpha_i, d psi_i / d alpha_i
+};
+
+template <int N>
+struct TermsN {
+  using Mat = typename Jet<N>::Mat;
+  Mat M = Mat::Zero();
+  std::array<Mat, N> dM;
 };
 
 // Adds one body's m J^T J (translation: gradients of x, y) or I J^T J
 // (rotation: gradient of theta) to M, and its share of dM/dalpha_j.
-void add_body(Terms& t, double mass, double inertia, const Jet& x, const Jet& y, const Jet& th) {
-  const int n = static_cast<int>(x.g.size());
+template <int N>
+void add_body(TermsN<N>& t, double mass, double inertia, const Jet<N>& x, const Jet<N>& y, const Jet<N>& th) {
   t.M += mass * (x.g * x.g.transpose() + y.g * y.g.transpose()) + inertia * th.g * th.g.transpose();
-  for (int j = 0; j < n; ++j) {
+  for (int j = 0; j < N; ++j) {
     // d/dalpha_j of the gradient is column j of the Hessian.
-    const XVec hx = x.H.col(j), hy = y.H.col(j), ht = th.H.col(j);
-    const XMat d = mass * (hx * x.g.transpose() + hy * y.g.transpose()) + inertia * ht * th.g.transpose();
+    const typename Jet<N>::Mat d = mass * (x.H.col(j) * x.g.transpose() + y.H.col(j) * y.g.transpose()) +
+                                   inertia * th.H.col(j) * th.g.transpose();
     t.dM[j] += d + d.transpose();
   }
 }
 
-Terms terms(const XJointRobot& m, const XVec& alpha) {
-  const int n = m.n;
-  Terms t;
-  std::array<Jet, kMaxXJoints> a;
-  for (int i = 0; i < n; ++i) a[i] = variable(alpha(i), n, i);
-  kin(m, a, constant(0, n), t.k);
-  t.M = XMat::Zero(n, n);
-  for (int j = 0; j < n; ++j) t.dM[j] = XMat::Zero(n, n);
-  t.Vs = constant(0, n);
-  t.Vg = constant(0, n);
-  for (int i = 0; i < n; ++i) {
-    add_body(t, m.m_top, m.I_top, t.k.bx[i + 1], t.k.by[i + 1], t.k.bth[i + 1]);
-    add_body(t, m.m_diag, m.I_diag, t.k.dlx[i], t.k.dly[i], t.k.dlth[i]);
-    add_body(t, m.m_diag, m.I_diag, t.k.drx[i], t.k.dry[i], t.k.drth[i]);
-    const Jet el = t.k.sl[i] - m.l0, er = t.k.sr[i] - m.l0;
-    t.Vs = t.Vs + (0.5 * m.k) * (el * el + er * er);
-    if (m.gravity != 0)
-      t.Vg = t.Vg + m.gravity * (m.m_top * t.k.by[i + 1] + m.m_diag * (t.k.dly[i] + t.k.dry[i]));
+template <int N>
+Taylor taylor(const Jet<N>& x) {
+  return Taylor{x.v, x.g, x.H};
+}
+
+template <int N>
+Terms terms_n(const XJointRobot& m, const XVec& alpha) {
+  std::array<Jet<N>, kMaxXJoints> a;
+  for (int i = 0; i < N; ++i) a[i] = variable<N>(alpha(i), i);
+  KinT<Jet<N>> k;
+  kin(m, a, constant<N>(0), k);
+  TermsN<N> t;
+  for (auto& d : t.dM) d.setZero();
+  Jet<N> Vs = constant<N>(0), Vg = constant<N>(0);
+  for (int i = 0; i < N; ++i) {
+    add_body(t, m.m_top, m.I_top, k.bx[i + 1], k.by[i + 1], k.bth[i + 1]);
+    add_body(t, m.m_diag, m.I_diag, k.dlx[i], k.dly[i], k.dlth[i]);
+    add_body(t, m.m_diag, m.I_diag, k.drx[i], k.dry[i], k.drth[i]);
+    const Jet<N> el = k.sl[i] - m.l0, er = k.sr[i] - m.l0;
+    Vs = Vs + (0.5 * m.k) * (el * el + er * er);
+    if (m.gravity != 0) Vg = Vg + m.gravity * (m.m_top * k.by[i + 1] + m.m_diag * (k.dly[i] + k.dry[i]));
   }
-  return t;
+  Terms out;
+  out.M = t.M;
+  for (int j = 0; j < N; ++j) out.dM[j] = t.dM[j];
+  out.Vs = taylor(Vs);
+  out.Vg = taylor(Vg);
+  out.ll = taylor(k.ll);
+  out.lr = taylor(k.lr);
+  out.dphi.resize(N);
+  out.dpsi.resize(N);
+  for (int i = 0; i < N; ++i) {
+    out.dphi(i) = k.phi[i].g(i);
+    out.dpsi(i) = k.psi[i].g(i);
+  }
+  return out;
+}
+
+Terms terms(const XJointRobot& m, const XVec& alpha) {
+  switch (m.n) {
+    case 2: return terms_n<2>(m, alpha);
+    case 3: return terms_n<3>(m, alpha);
+    case 4: return terms_n<4>(m, alpha);
+    case 5: return terms_n<5>(m, alpha);
+    case 6: return terms_n<6>(m, alpha);
+  }
+  throw std::invalid_argument("xjoint model: n must be 2..6");
 }
 
 XMat2 z_of(const Terms& t) {
   XMat2 Z(t.M.rows(), 2);
-  Z.col(0) = -t.k.ll.g;
-  Z.col(1) = -t.k.lr.g;
+  Z.col(0) = -t.ll.g;
+  Z.col(1) = -t.lr.g;
   return Z;
 }
 
@@ -197,7 +267,7 @@ XVec coriolis_of(const Terms& t, const XVec& qd) {
 XVec friction_coeff_of(const XJointRobot& m, const Terms& t) {
   XVec d(m.n);
   for (int i = 0; i < m.n; ++i) {
-    const double dphi = t.k.phi[i].g(i), dpsi = t.k.psi[i].g(i);
+    const double dphi = t.dphi(i), dpsi = t.dpsi(i);
     d(i) = m.fv * (2 * dphi * dphi + 2 * dpsi * dpsi);
   }
   return d;
@@ -213,7 +283,7 @@ void check_tension(const Tension& f, const char* who) {
     }
 }
 
-XMat stiffness_of(const Terms& t, const Tension& f) { return t.Vs.H + t.Vg.H + f(0) * t.k.ll.H + f(1) * t.k.lr.H; }
+XMat stiffness_of(const Terms& t, const Tension& f) { return t.Vs.H + t.Vg.H + f(0) * t.ll.H + f(1) * t.lr.H; }
 XVec residual_of(const Terms& t, const Tension& f) { return t.Vs.g + t.Vg.g - z_of(t) * f; }
 
 // Orthonormal basis of the orthogonal complement of v (n x (n-1)).
