@@ -7,12 +7,14 @@
 
 #include <arpa/inet.h>
 #include <errno.h>
+#include <linux/filter.h>
 #include <netinet/in.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
 #include <sys/socket.h>
 #include <sys/time.h>
+#include <time.h>
 #include <unistd.h>
 
 #define MAGIC_SHORT 0x4c433032u /* "LC02" */
@@ -333,4 +335,73 @@ int udpm_rx_drain(udpm_rx *rx, udpm_rx_fn fn, void *user)
         if (got < BATCH)
             return messages;
     }
+}
+
+static int64_t monotonic_us(void)
+{
+    struct timespec ts;
+    clock_gettime(CLOCK_MONOTONIC, &ts);
+    return (int64_t)ts.tv_sec * 1000000 + ts.tv_nsec / 1000;
+}
+
+int udpm_rx_spin(udpm_rx *rx, int64_t spin_us, const int *done, udpm_rx_fn fn, void *user)
+{
+    int messages = 0;
+    const int64_t end = monotonic_us() + spin_us;
+    do {
+        const int r = udpm_rx_drain(rx, fn, user);
+        if (r < 0)
+            return -1;
+        messages += r;
+    } while (!*done && monotonic_us() < end);
+    return messages;
+}
+
+/* The classic BPF program of udpm_rx_keep. A UDP socket's filter sees the
+ * datagram from its UDP header: the LCM payload starts at byte 8, a short
+ * message's channel at byte 16 ("LC02", the sequence number, the channel). */
+enum { UDP_HDR = 8, LC02_CHANNEL = UDP_HDR + 8, MAX_INSNS = 256 };
+
+int udpm_rx_keep(udpm_rx *rx, const char *const *channels, int count, char *why, size_t why_size)
+{
+    struct sock_filter prog[MAX_INSNS];
+    int n = 0;
+    const uint32_t keep_all = 0xFFFFFFFFu;
+    /* anything but a short message (fragments of a long one) goes through */
+    prog[n++] = (struct sock_filter)BPF_STMT(BPF_LD | BPF_W | BPF_ABS, UDP_HDR);
+    prog[n++] = (struct sock_filter)BPF_JUMP(BPF_JMP | BPF_JEQ | BPF_K, 0x4C433032u /* "LC02" */, 1, 0);
+    prog[n++] = (struct sock_filter)BPF_STMT(BPF_RET | BPF_K, keep_all);
+    for (int c = 0; c < count; ++c) {
+        const size_t len = strlen(channels[c]) + 1; /* with its NUL: no longer name matches */
+        const uint8_t *name = (const uint8_t *)channels[c];
+        /* the loads and compares of this name, then its accept */
+        int compares = 0;
+        for (size_t at = 0; at < len; at += len - at >= 4 ? 4 : len - at >= 2 ? 2 : 1)
+            ++compares;
+        if (n + 2 * compares + 2 > MAX_INSNS || 2 * compares + 1 > 255) {
+            snprintf(why, why_size, "too many or too long channel names for the socket filter");
+            return -1;
+        }
+        int left = 2 * compares; /* instructions of this name before its accept */
+        for (size_t at = 0; at < len;) {
+            const size_t w = len - at >= 4 ? 4 : len - at >= 2 ? 2 : 1;
+            uint32_t k = 0;
+            for (size_t i = 0; i < w; ++i)
+                k = k << 8 | name[at + i];
+            const uint16_t size = w == 4 ? BPF_W : w == 2 ? BPF_H : BPF_B;
+            prog[n++] = (struct sock_filter)BPF_STMT(BPF_LD | size | BPF_ABS, (uint32_t)(LC02_CHANNEL + at));
+            left -= 2;
+            /* mismatch: past the rest of this name and its accept */
+            prog[n++] = (struct sock_filter)BPF_JUMP(BPF_JMP | BPF_JEQ | BPF_K, k, 0, (uint8_t)(left + 1));
+            at += w;
+        }
+        prog[n++] = (struct sock_filter)BPF_STMT(BPF_RET | BPF_K, keep_all);
+    }
+    prog[n++] = (struct sock_filter)BPF_STMT(BPF_RET | BPF_K, 0);
+    const struct sock_fprog fprog = {.len = (unsigned short)n, .filter = prog};
+    if (setsockopt(rx->fd, SOL_SOCKET, SO_ATTACH_FILTER, &fprog, sizeof fprog) < 0) {
+        snprintf(why, why_size, "SO_ATTACH_FILTER: %s", strerror(errno));
+        return -1;
+    }
+    return 0;
 }

@@ -47,6 +47,19 @@ int udpm_rx_fd(const udpm_rx *rx);
  * number of messages, or -1 on a socket error. */
 int udpm_rx_drain(udpm_rx *rx, udpm_rx_fn fn, void *user);
 
+/* Only these channels (and every fragment of a long message) reach the
+ * socket: a socket filter in the kernel drops the group's other short
+ * messages before they are queued, so they neither wake the reader nor cost
+ * a receive. 0, or -1 with a one-line reason in why. */
+int udpm_rx_keep(udpm_rx *rx, const char *const *channels, int count, char *why, size_t why_size);
+
+/* Busy polling: udpm_rx_drain without sleeping until *done (which fn sets)
+ * is nonzero or spin_us microseconds have passed; the messages taken, or -1.
+ * In lockstep the peer answers within tens of microseconds, about what it
+ * costs to wake a thread that sleeps in poll(); spinning keeps a core busy
+ * meanwhile. */
+int udpm_rx_spin(udpm_rx *rx, int64_t spin_us, const int *done, udpm_rx_fn fn, void *user);
+
 /* Datagrams that were not LCM, or fragments that did not fit a message. */
 int64_t udpm_rx_bad(const udpm_rx *rx);
 

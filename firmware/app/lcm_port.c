@@ -34,6 +34,7 @@ typedef struct {
     int64_t resets_malformed;
     fw_lcm_sink sink;            /* set: the messages go there, not to LCM (fw_lcm_open_sink) */
     void *sink_user;
+    int spin_us;                 /* busy polling before each wait (udpm_rx_spin) */
 } lcm_impl;
 
 static lcm_impl g;
@@ -152,7 +153,8 @@ static int poll_state(fw_port *p, fw_state *out, int64_t timeout_us)
     int timeout_ms = (int)((timeout_us + 999) / 1000);
     if (g.rx) {
         struct pollfd pfd = {.fd = udpm_rx_fd(g.rx), .events = POLLIN, .revents = 0};
-        udpm_rx_drain(g.rx, on_datagram, NULL);
+        if (g.spin_us > 0) udpm_rx_spin(g.rx, g.spin_us, &g.have_pending, on_datagram, NULL);
+        else udpm_rx_drain(g.rx, on_datagram, NULL);
         /* the group's other messages wake the poll too: wait until a state
          * came or the timeout is over */
         const int64_t end_ms = now_ms() + timeout_ms;
@@ -241,6 +243,10 @@ int fw_lcm_open(const char *url, int num_joints, fw_port *port)
         char why[160];
         g.rx = udpm_rx_open(url, why, sizeof why);
         if (!g.rx) return -1;
+        /* the kernel drops the group's other messages (the firmware's own
+         * included) before they wake this process */
+        static const char *const heard[] = {"CTRL_RESET", "ARM_STATE"};
+        if (udpm_rx_keep(g.rx, heard, g.hear_states ? 2 : 1, why, sizeof why) != 0) return -1;
     } else {
         if (!lcm_subscribe(g.lcm, "CTRL_RESET", on_reset, NULL)) return -1;
         if (port && !lcm_subscribe(g.lcm, "ARM_STATE", on_state, NULL)) return -1;
@@ -248,6 +254,8 @@ int fw_lcm_open(const char *url, int num_joints, fw_port *port)
     if (port) fill_port(port);
     return 0;
 }
+
+void fw_lcm_set_spin(int spin_us) { g.spin_us = spin_us; }
 
 int fw_lcm_open_sink(fw_lcm_sink sink, void *user, int num_joints, fw_port *port)
 {

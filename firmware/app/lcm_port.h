@@ -30,6 +30,9 @@ void fw_lcm_close(void);
  * encoded bytes), and the states come in as encoded ARM_STATE buffers through
  * fw_lcm_feed_state, decoded and filtered as a received message is. */
 typedef void (*fw_lcm_sink)(const char *channel, const uint8_t *data, uint32_t size, void *user);
+/* udpm: poll states busily for spin_us before each wait (0: wait at once). */
+void fw_lcm_set_spin(int spin_us);
+
 int fw_lcm_open_sink(fw_lcm_sink sink, void *user, int num_joints, fw_port *port);
 void fw_lcm_feed_state(const void *data, uint32_t size);
 /* CTRL_RESET messages received since the last call (handled by the state

@@ -49,6 +49,7 @@ static int open_transport(fw_app *a)
         fprintf(stderr, "rcs-fw: cannot open LCM (%s)\n", url ? url : "default URL");
         return 4;
     }
+    fw_lcm_set_spin(s->opt.spin_us);
     if (!a->over_can) return 0;
     const fw_can_cfg cc = fw_setup_can_config(s, !strcmp(s->opt.can_variant, "fd") ? FW_CAN_FDBUS : FW_CAN_CLASSIC);
     if (fw_can_port_open(s->opt.iface, &cc, &a->port, err, sizeof err)) {

@@ -305,6 +305,8 @@ const fw_option fw_option_table[] = {
      .def = "10", HELP("S", "how long to wait for the first state")},
     {.name = "lockstep-timeout", .kind = FW_OPT_NUMBER, .on = FW_ON_HOST, F(lockstep_timeout_s),
      .range = FW_LO_OPEN, .lo = 0, .def = "2", HELP("S", "lockstep: no state for S wall seconds -> stale_state")},
+    {.name = "spin-us", .kind = FW_OPT_INT, .on = FW_ON_HOST, F(spin_us), .lo = 0, .hi = 1000000, .def = "0",
+     HELP("US", "over LCM: poll for a state busily for US before sleeping (a core each; lockstep runs faster)")},
     {.name = "period-us", .kind = FW_OPT_INT, .on = FW_ON_ALL, F(period_us), .lo = 100, .hi = 100000, .def = "1000",
      HELP("US", "tick period")},
     {.name = "lcm-url", .kind = FW_OPT_STRING, .on = FW_ON_HOST, F(lcm_url), .lo = 0,

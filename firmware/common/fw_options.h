@@ -42,6 +42,7 @@ typedef struct {
     int delay_ticks;                 /* -1: by clock (0 lockstep, 1 realtime) */
     double wait_state_s;
     double lockstep_timeout_s;
+    int spin_us;
     int period_us;
     char lcm_url[256];
     char transport[8], iface[32], can_variant[8];

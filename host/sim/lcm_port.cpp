@@ -18,13 +18,19 @@ namespace rcs_sim {
 // liblcm 1.3.1 would give the subscribing instance a receive thread that wakes
 // on every message of the group and hands each to handle() through a pipe.
 // The LCM instance then only publishes. Other providers subscribe.
-LcmPort::LcmPort(const std::string& url, int n, bool tendons) : lcm_(url), tendons_(tendons), n_(n) {
+LcmPort::LcmPort(const std::string& url, int n, bool tendons, int spin_us)
+    : lcm_(url), tendons_(tendons), n_(n), spin_us_(spin_us) {
   if (!lcm_.good()) throw std::runtime_error("cannot open LCM for the port (url '" + url + "')");
   state_.num_joints = n;
   if (udpm_rx_handles(url.c_str())) {
     char why[160];
     rx_ = udpm_rx_open(url.c_str(), why, sizeof why);
     if (!rx_) throw std::runtime_error(std::string("cannot open LCM for the port: ") + why);
+    // the kernel drops the group's other messages (the simulator's own
+    // included) before they wake this process
+    const char* const heard[] = {tendons ? "TENDON_COMMAND" : "ARM_COMMAND"};
+    if (udpm_rx_keep(rx_, heard, 1, why, sizeof why) != 0)
+      throw std::runtime_error(std::string("cannot open LCM for the port: ") + why);
     return;
   }
   // LCM's C subscription: the C++ member-function one (lcm-cpp-impl.hpp,
@@ -60,7 +66,8 @@ int LcmPort::receive(int timeout_ms, int64_t /*awaited_seq*/, const CommandSink&
   if (rx_) {  // the group's other messages wake the poll too: wait for a command
     taken_ = 0;
     const auto deadline = std::chrono::steady_clock::now() + std::chrono::milliseconds(timeout_ms);
-    int r = udpm_rx_drain(rx_, &LcmPort::on_datagram, this);
+    int r = spin_us_ > 0 ? udpm_rx_spin(rx_, spin_us_, &taken_, &LcmPort::on_datagram, this)
+                         : udpm_rx_drain(rx_, &LcmPort::on_datagram, this);
     while (r >= 0 && taken_ == 0) {
       const auto left = std::chrono::duration_cast<std::chrono::milliseconds>(deadline - std::chrono::steady_clock::now());
       pollfd p = {udpm_rx_fd(rx_), POLLIN, 0};

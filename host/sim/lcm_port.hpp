@@ -29,8 +29,9 @@ void take_tendon_command(const void* data, std::size_t size, const CommandSink& 
 
 class LcmPort : public Port {
  public:
-  // n joints; tendons: the commands carry the 2 tendon tensions.
-  LcmPort(const std::string& url, int n, bool tendons);
+  // n joints; tendons: the commands carry the 2 tendon tensions; spin_us:
+  // udpm, busy polling before each wait (udpm_rx_spin).
+  LcmPort(const std::string& url, int n, bool tendons, int spin_us = 0);
   const char* name() const override { return "LCM"; }
   ~LcmPort() override;
   int fd() const override;
@@ -47,6 +48,7 @@ class LcmPort : public Port {
   const bool tendons_;
   int taken_ = 0;                // commands dispatched by the current receive()
   const int n_;
+  const int spin_us_;
   rcs::arm_state_t state_{};
   std::vector<uint8_t> buf_;
   const CommandSink* sink_ = nullptr;  // set while receive() dispatches

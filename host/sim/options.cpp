@@ -40,6 +40,8 @@ const char kHelp[] =
     "  --period-us US            control period, microseconds (default 1000)\n"
     "  --wait-ready S            wait this long for the controller on CTRL_CONFIG (default 10)\n"
     "  --lcm-url URL             LCM URL (default: $LCM_DEFAULT_URL or LCM's default)\n"
+    "  --spin-us US              over LCM: poll for a command busily for US before sleeping\n"
+    "                            (a core each; lockstep runs faster; default 0)\n"
     "  --transport lcm|can       sensed state and commands over LCM (default) or SocketCAN, where\n"
     "                            the simulator plays the drives and encoders; truth, status and\n"
     "                            config stay on LCM\n"
@@ -253,7 +255,7 @@ bool parse_args(int argc, char** argv, Options* o) {
     }
     static const char* const kWithValue[] = {"--robot", "--payload-mass", "--payload-inertia", "--disturbance",
                                              "--q0", "--start-xy", "--elbow", "--qd0", "--duration", "--clock",
-                                             "--substeps", "--period-us", "--wait-ready", "--lcm-url",
+                                             "--substeps", "--period-us", "--wait-ready", "--lcm-url", "--spin-us",
                                              "--payload-com", "--friction", "--coulomb-smoothing", "--start-pose",
                                              "--pulley-radius", "--transport", "--iface", "--can", "--dbc",
                                              // sensor model and friction overrides
@@ -328,6 +330,8 @@ bool parse_args(int argc, char** argv, Options* o) {
     } else if (opt == "--wait-ready") {
       o->wait_ready = parse_double(opt, val);
       if (o->wait_ready < 0 || o->wait_ready > 3600) throw UsageError("--wait-ready must be in [0, 3600] s");
+    } else if (opt == "--spin-us") {
+      o->spin_us = static_cast<int>(parse_long(opt, val, 0, 1000000));
     } else if (opt == "--lcm-url") {
       o->lcm_url = val;
     } else if (opt == "--transport") {

@@ -25,6 +25,7 @@ struct Options {
   bool have_q0 = false, have_xy = false, have_elbow = false, elbow_pos = true, have_qd0 = false;
   std::vector<double> q0, qd0, xy{0.0, 0.3};
   double duration = 4.0, wait_ready = 10.0;
+  int spin_us = 0;  // LCM port: busy polling before each wait
   bool realtime = false, quiet = false;
   int substeps = 0;            // 0: the robot file's sim_substeps (run_substeps)
   long period_us = 1000;

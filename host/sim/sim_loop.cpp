@@ -51,7 +51,7 @@ std::unique_ptr<Port> open_port(const Options& o, const Plant& plant) {
   if (o.transport == "can")
     return std::make_unique<CanPort>(o.iface, o.dbc, plant.robot(), plant.n(), plant.tendon_driven(),
                                      o.can_variant == "fd");
-  return std::make_unique<LcmPort>(o.lcm_url, plant.n(), plant.tendon_driven());
+  return std::make_unique<LcmPort>(o.lcm_url, plant.n(), plant.tendon_driven(), o.spin_us);
 }
 
 // The LCM instance that hears CTRL_CONFIG. Its own, closed once the firmware

@@ -39,10 +39,12 @@ SCENARIOS = {"arm2": "arm2_pi_sat", "puma560": "puma560_pi_sat"}
 PARTS = ("fw_tick", "plant_step", "state_out", "command_in")
 
 
-def lcm_run(scn, build, log):
-    """One LCM lockstep run: {ticks, loop_s, ratio, process_s}."""
+def lcm_run(scn, build, log, spin_us=0):
+    """One LCM lockstep run: {ticks, loop_s, ratio, process_s}; spin_us: both
+    programs' --spin-us (busy polling before each wait)."""
+    spin = ["--spin-us", str(spin_us)] if spin_us else []
     t0 = time.monotonic()
-    res = scenario.run_scenario(log, scn, build)
+    res = scenario.run_scenario(log, scn, build, fw_extra=spin, sim_extra=spin)
     process_s = time.monotonic() - t0
     if res["sim_rc"] != 0 or res["fw_rc"] != 0:
         raise RuntimeError(f"{scn.name} over LCM failed: rcs-fw {res['fw_rc']}, rcs-sim {res['sim_rc']}")
@@ -74,14 +76,19 @@ def median_of(runs, key):
     return statistics.median(r[key] for r in runs)
 
 
-def bench(build, out, repeats=3, robots=("arm2", "puma560"), sets=(), progress=print, json_path=None):
-    """{robot: {"lcm": {..}, "batch": {..}}} of medians; written to out/bench/lockstep.json."""
+def bench(build, out, repeats=3, robots=("arm2", "puma560"), sets=(), progress=print, json_path=None, spin_us=200):
+    """{robot: {"lcm": {..}, "lcm_spin": {..}, "batch": {..}}} of medians;
+    written to out/bench/lockstep.json. lcm_spin: over LCM with --spin-us
+    spin_us on both programs (0: not run)."""
     result = {}
     with tempfile.TemporaryDirectory() as tmp:
         for robot in robots:
             scn = scenarios.load(SCENARIOS[robot], sets)
-            progress(f"[bench] lockstep {scn.name}: {repeats} runs over LCM, {repeats} in batch ...")
+            progress(f"[bench] lockstep {scn.name}: {repeats} runs over LCM"
+                     + (f", {repeats} over LCM with --spin-us {spin_us}" if spin_us else "") + f", {repeats} in batch ...")
             lcm = [lcm_run(scn, build, Path(tmp) / f"{robot}_lcm{i}.lcmlog") for i in range(repeats)]
+            spun = [lcm_run(scn, build, Path(tmp) / f"{robot}_spin{i}.lcmlog", spin_us)
+                    for i in range(repeats if spin_us else 0)]
             bat = [batch_run(scn, build, Path(tmp) / f"{robot}_batch{i}.lcmlog") for i in range(repeats)]
             parts = {k: statistics.median(r["parts_us"][k] for r in bat) for k in PARTS + ("log_write",)}
             b = {k: median_of(bat, k) for k in ("ratio", "ratio_cpu", "per_tick_us", "loop_s", "process_s")}
@@ -89,9 +96,10 @@ def bench(build, out, repeats=3, robots=("arm2", "puma560"), sets=(), progress=p
             b["ratio_without_plant"] = 1e3 / (b["per_tick_us"] - parts["plant_step"])
             m = {k: median_of(lcm, k) for k in ("ratio", "per_tick_us", "loop_s", "process_s")}
             m["transport_us"] = m["per_tick_us"] - b["per_tick_us"]
+            sp = {k: median_of(spun, k) for k in ("ratio", "per_tick_us", "loop_s", "process_s")} if spun else None
             result[robot] = {"scenario": scn.name, "sets": list(sets), "ticks": lcm[0]["ticks"], "repeats": repeats,
-                             "lcm": m, "batch": dict(b, parts_us=parts),
-                             "runs": {"lcm": lcm, "batch": bat}}
+                             "lcm": m, "lcm_spin": sp and dict(sp, spin_us=spin_us), "batch": dict(b, parts_us=parts),
+                             "runs": {"lcm": lcm, "lcm_spin": spun, "batch": bat}}
     path = Path(json_path) if json_path else Path(out) / "bench" / "lockstep.json"
     path.parent.mkdir(parents=True, exist_ok=True)
     path.write_text(json.dumps(result, indent=1) + "\n")
@@ -101,12 +109,15 @@ def bench(build, out, repeats=3, robots=("arm2", "puma560"), sets=(), progress=p
 
 
 def table(result):
-    lines = ["lockstep ratio to real time (median of repeats; per tick in us):",
-             f"  {'scenario':<16}{'LCM':>8}{'batch':>8}{'(CPU)':>9}   {'plant step':>10}{'fw tick':>9}{'state out':>10}"
-             f"{'cmd in':>8}{'(log)':>7}{'batch':>8}{'LCM':>8}{'transport':>10}{'batch w/o plant':>17}"]
+    lines = ["lockstep ratio to real time (median of repeats; per tick in us; LCM spin: both programs with "
+             "--spin-us, busy polling):",
+             f"  {'scenario':<16}{'LCM':>8}{'LCM spin':>10}{'batch':>8}{'(CPU)':>9}   {'plant step':>10}{'fw tick':>9}"
+             f"{'state out':>10}{'cmd in':>8}{'(log)':>7}{'batch':>8}{'LCM':>8}{'transport':>10}{'batch w/o plant':>17}"]
     for r in result.values():
         p = r["batch"]["parts_us"]
-        lines.append(f"  {r['scenario']:<16}{r['lcm']['ratio']:>7.1f}x{r['batch']['ratio']:>7.1f}x{r['batch']['ratio_cpu']:>8.1f}x   "
+        spin = f"{r['lcm_spin']['ratio']:>9.1f}x" if r.get("lcm_spin") else f"{'-':>10}"
+        lines.append(f"  {r['scenario']:<16}{r['lcm']['ratio']:>7.1f}x{spin}{r['batch']['ratio']:>7.1f}x"
+                     f"{r['batch']['ratio_cpu']:>8.1f}x   "
                      f"{p['plant_step']:>10.2f}{p['fw_tick']:>9.2f}{p['state_out']:>10.2f}{p['command_in']:>8.2f}{p['log_write']:>7.2f}"
                      f"{r['batch']['per_tick_us']:>8.2f}{r['lcm']['per_tick_us']:>8.2f}{r['lcm']['transport_us']:>10.2f}"
                      f"{r['batch']['ratio_without_plant']:>16.1f}x")
@@ -126,15 +137,19 @@ def main(argv=None):
     ap.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
                     help="override a scenario key for both transports (rcs-run --set), e.g. plant.substeps=2")
     ap.add_argument("--json", metavar="FILE", help="write the figures here (default OUT/bench/lockstep.json)")
+    ap.add_argument("--spin-us", type=int, default=200, metavar="US",
+                    help="the LCM spin column: rcs-fw and rcs-sim with --spin-us US (default 200; 0: not run)")
     a = ap.parse_args(argv)
     if a.repeats < 1:
         ap.error("--repeats must be at least 1")
+    if not 0 <= a.spin_us <= 1000000:
+        ap.error("--spin-us must be in [0, 1000000]")
     for exe in ("rcs-fw", "rcs-sim", "rcs-logger", "rcs-batch"):
         if not (Path(a.build) / "bin" / exe).exists():
             print(f"bench_lockstep: {Path(a.build) / 'bin' / exe} is missing: run `make all`", file=sys.stderr)
             return 2
     try:
-        bench(a.build, a.out, a.repeats, tuple(a.robot or SCENARIOS), a.set, json_path=a.json)
+        bench(a.build, a.out, a.repeats, tuple(a.robot or SCENARIOS), a.set, json_path=a.json, spin_us=a.spin_us)
     except scenarios.ScenarioError as e:
         print(f"bench_lockstep: {e}", file=sys.stderr)
         return 2

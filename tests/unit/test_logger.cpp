@@ -10,6 +10,7 @@
 #include <unistd.h>
 
 #include <cstring>
+#include <iterator>
 #include <string>
 #include <vector>
 
@@ -87,6 +88,46 @@ TEST(LoggerUdpm, TakesWhatLiblcmPublishesShortAndFragmented) {
   EXPECT_EQ(udpm_rx_dropped(rx), 0);
   lcm_destroy(lcm);
   udpm_rx_close(rx);
+}
+
+TEST(LoggerUdpm, SocketFilterKeepsTheNamedChannelsAndEveryFragment) {
+  // The same datagrams to a plain receiver (the peer: it hears all) and to one
+  // that keeps ARM_STATE and CTRL_RESET. The receiver itself does not look at
+  // channel names: what it does not get, the kernel dropped.
+  char why[256] = "";
+  udpm_rx* all = udpm_rx_open(kUrl, why, sizeof why);
+  ASSERT_NE(all, nullptr) << why;
+  udpm_rx* some = udpm_rx_open(kUrl, why, sizeof why);
+  ASSERT_NE(some, nullptr) << why;
+  const char* const keep[] = {"ARM_STATE", "CTRL_RESET"};
+  ASSERT_EQ(udpm_rx_keep(some, keep, 2, why, sizeof why), 0) << why;
+  lcm_t* lcm = lcm_create(kUrl);
+  ASSERT_NE(lcm, nullptr);
+  const auto body = pattern(40), big = pattern(100000);
+  const char* const sent[] = {"ARM_STATE_X", "ARM_STATE", "ARM_STAT", "E", "CTRL_RESET", "OTHER", "BIG_ONE"};
+  for (const char* ch : sent) {
+    const auto& d = std::string(ch) == "BIG_ONE" ? big : body;
+    ASSERT_EQ(lcm_publish(lcm, ch, d.data(), d.size()), 0);
+  }
+  const Got g_all = receive(all, 7);
+  ASSERT_EQ(g_all.channels, std::vector<std::string>(std::begin(sent), std::end(sent)));
+  const Got g = receive(some, 3);
+  EXPECT_EQ(g.channels, (std::vector<std::string>{"ARM_STATE", "CTRL_RESET", "BIG_ONE"}));
+  ASSERT_EQ(g.data.size(), 3u);
+  EXPECT_EQ(g.data[0], body);
+  EXPECT_EQ(g.data[2], big);   // a long message's fragments all pass
+  EXPECT_EQ(udpm_rx_bad(some), 0);
+  // a spin ends as soon as the callback says it has what it waits for
+  struct Flag {
+    int done = 0;
+  } f;
+  ASSERT_EQ(lcm_publish(lcm, "CTRL_RESET", body.data(), body.size()), 0);
+  auto set = [](const char*, const uint8_t*, uint32_t, int64_t, void* u) { static_cast<Flag*>(u)->done = 1; };
+  EXPECT_EQ(udpm_rx_spin(some, 10000000, &f.done, set, &f), 1);
+  EXPECT_EQ(f.done, 1);
+  lcm_destroy(lcm);
+  udpm_rx_close(some);
+  udpm_rx_close(all);
 }
 
 TEST(LoggerUdpm, FragmentsInAnyOrderMakeOneMessageAndJunkIsCounted) {
