@@ -9,9 +9,14 @@ HOST_INC      := -Ihost/include
 # -fPIC: the rcs Python extension (host/python) links this same library
 # rather than compiling host/src a second time (this file is a prerequisite:
 # objects of an older build without the flag are rebuilt).
+# HOST_OPT: the plants' dynamics at -O3, measured in rcs-batch --profile: the
+# Puma's plant step 16.8 -> 12.5 us a tick, the tendon robot's 88 -> 68 us,
+# with every per-tick message of both logs the same byte for byte as at -O2
+# (no -ffast-math or -march: the same floating-point operations in the same order).
+HOST_OPT ?= -O3
 $(OBJ)/host/src/%.o: host/src/%.cpp host/rules.mk
 	@mkdir -p $(dir $@)
-	$(CXX) $(CXXFLAGS) -fPIC $(HOST_INC) -c $< -o $@
+	$(CXX) $(CXXFLAGS) $(HOST_OPT) -fPIC $(HOST_INC) -c $< -o $@
 
 # Includes generated LCM headers: they must exist before the first compile
 # (order-only); later changes are tracked by the -MMD dependency files.
