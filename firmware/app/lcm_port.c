@@ -155,8 +155,8 @@ static int poll_state(fw_port *p, fw_state *out, int64_t timeout_us)
         struct pollfd pfd = {.fd = udpm_rx_fd(g.rx), .events = POLLIN, .revents = 0};
         if (g.spin_us > 0) udpm_rx_spin(g.rx, g.spin_us, &g.have_pending, on_datagram, NULL);
         else udpm_rx_drain(g.rx, on_datagram, NULL);
-        /* the group's other messages wake the poll too: wait until a state
-         * came or the timeout is over */
+        /* a reset (or a fragment, which the filter passes) wakes the poll
+         * too: wait until a state came or the timeout is over */
         const int64_t end_ms = now_ms() + timeout_ms;
         for (int left = timeout_ms; !g.have_pending && left > 0; left = (int)(end_ms - now_ms())) {
             if (poll(&pfd, 1, left) <= 0) break;

@@ -63,7 +63,7 @@ void LcmPort::send_state(const StateSample& s) {
 // messages carry the whole state seq: awaited_seq is not needed.
 int LcmPort::receive(int timeout_ms, int64_t /*awaited_seq*/, const CommandSink& sink) {
   sink_ = &sink;
-  if (rx_) {  // the group's other messages wake the poll too: wait for a command
+  if (rx_) {  // fragments pass the socket filter and wake the poll too: wait for a command
     taken_ = 0;
     const auto deadline = std::chrono::steady_clock::now() + std::chrono::milliseconds(timeout_ms);
     int r = spin_us_ > 0 ? udpm_rx_spin(rx_, spin_us_, &taken_, &LcmPort::on_datagram, this)
