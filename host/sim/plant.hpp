@@ -202,6 +202,8 @@ class SerialPlant : public Plant {
     const std::size_t ns = o.friction_scale.size();
     if (ns != 0 && ns != 1 && ns != static_cast<std::size_t>(m_.n))
       throw OptionError("--friction-scale takes 1 or " + std::to_string(m_.n) + " values, not " + std::to_string(ns));
+    viscous_ = o.friction != "none";
+    coulomb_ = o.friction == "toolbox";
     scale_ = VecN::Ones(m_.n);
     for (int j = 0; j < m_.n; ++j)
       if (ns) scale_(j) = o.friction_scale[ns == 1 ? 0 : static_cast<std::size_t>(j)];
@@ -229,8 +231,8 @@ class SerialPlant : public Plant {
     VecN f = VecN::Zero(m_.n);
     for (int j = 0; j < m_.n; ++j) {
       const rcs::Link& l = m_.links[j];
-      if (o_.friction != "none") f(j) += l.B_link * qd(j);
-      if (o_.friction == "toolbox") {
+      if (viscous_) f(j) += l.B_link * qd(j);
+      if (coulomb_) {
         const double s = std::tanh(qd(j) / o_.coulomb_smoothing);
         f(j) += s > 0 ? s * l.Tc_pos_link : -s * l.Tc_neg_link;
       }
@@ -269,6 +271,7 @@ class SerialPlant : public Plant {
 
  private:
   VecN scale_;                 // --friction-scale per joint
+  bool viscous_ = true, coulomb_ = true;  // o_.friction, decided once (accel runs 4 times a sub-step)
   rcs::SerialLink m_;
   rcs::SerialLinkData d_;
   PlantOptions o_;
