@@ -95,7 +95,7 @@ def run_one(name, n, build, work):
 
 def plant_substeps(log):
     """The RK4 steps per period the run's plant used (its PLANT_CONFIG)."""
-    msgs, _ = analyze_run._read_log(str(log), None, True, None)
+    msgs, _ = analyze_run.read_log(str(log))
     return int(analyze_run._params(msgs["PLANT_CONFIG"][-1])["substeps"])
 
 
