@@ -362,6 +362,9 @@ int udpm_rx_spin(udpm_rx *rx, int64_t spin_us, const int *done, udpm_rx_fn fn, v
  * message's channel at byte 16 ("LC02", the sequence number, the channel). */
 enum { UDP_HDR = 8, LC02_CHANNEL = UDP_HDR + 8, MAX_INSNS = 256 };
 
+/* The bytes of a name one load compares: a word, a half word, a byte. */
+static size_t chunk(size_t left) { return left >= 4 ? 4 : left >= 2 ? 2 : 1; }
+
 int udpm_rx_keep(udpm_rx *rx, const char *const *channels, int count, char *why, size_t why_size)
 {
     struct sock_filter prog[MAX_INSNS];
@@ -376,7 +379,7 @@ int udpm_rx_keep(udpm_rx *rx, const char *const *channels, int count, char *why,
         const uint8_t *name = (const uint8_t *)channels[c];
         /* the loads and compares of this name, then its accept */
         int compares = 0;
-        for (size_t at = 0; at < len; at += len - at >= 4 ? 4 : len - at >= 2 ? 2 : 1)
+        for (size_t at = 0; at < len; at += chunk(len - at))
             ++compares;
         if (n + 2 * compares + 2 > MAX_INSNS || 2 * compares + 1 > 255) {
             snprintf(why, why_size, "too many or too long channel names for the socket filter");
@@ -384,7 +387,7 @@ int udpm_rx_keep(udpm_rx *rx, const char *const *channels, int count, char *why,
         }
         int left = 2 * compares; /* instructions of this name before its accept */
         for (size_t at = 0; at < len;) {
-            const size_t w = len - at >= 4 ? 4 : len - at >= 2 ? 2 : 1;
+            const size_t w = chunk(len - at);
             uint32_t k = 0;
             for (size_t i = 0; i < w; ++i)
                 k = k << 8 | name[at + i];
