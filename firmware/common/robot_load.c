@@ -185,7 +185,8 @@ int fw_robot_from_pf(fw_pf *pf, fw_model *m, char *err, size_t errlen)
         fw_pf_string(pf, "model", model, sizeof model, err, errlen) ||
         fw_pf_number(pf, "num_joints", &n, err, errlen))
         return -1;
-    (void)fw_pf_find(pf, "sim_substeps");   /* the simulator's RK4 steps per period: not the controller's */
+    (void)fw_pf_find(pf, "sim_integrator");  /* the simulator's integrator: not the controller's */
+    (void)fw_pf_find(pf, "sim_substeps");
     if (strcmp(model, "planar2r") == 0) {
         if (n != 2.0) {
             snprintf(err, errlen, "%s: model planar2r has 2 joints, num_joints = %g", pf->path, n);

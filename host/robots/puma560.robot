@@ -51,6 +51,8 @@ qd_max_rad_s = [4, 4, 4, 8, 8, 8]
 payload_mass_max_kg = 2.5
 payload_com_m = [0, 0, 0]
 
-# The simulator's RK4 steps per 1 ms period (rcs-sim, docs/integrator.md): two
-# keep the figures of `make run` within 1e-9 rad of those at ten.
-sim_substeps = 2
+# The simulator's integrator (rcs-sim, docs/integrator.md): one step of
+# Tsitouras's fifth-order rule per 1 ms period, 6 accel calls, keeps the figures
+# of `make run` within 1e-9 rad of RK4 at ten steps (40 calls); RK4 needs two (8).
+sim_integrator = tsit5
+sim_substeps = 1

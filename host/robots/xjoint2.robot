@@ -50,6 +50,9 @@ step_tension_before_n = [10, 10]
 step_tension_after_n = [20, 10]
 step_steady_state_deg = [14.0, 12.4]
 
-# The simulator's RK4 steps per 1 ms period (rcs-sim, docs/integrator.md): the
-# stiffest robot; no count below ten keeps the figures within 1e-9 rad of ten.
-sim_substeps = 10
+# The simulator's integrator (rcs-sim, docs/integrator.md): the stiffest robot.
+# Two steps of Tsitouras's fifth-order rule per 1 ms period (12 accel calls)
+# keep the figures of `make run` within 1e-9 rad of RK4 at ten (40 calls); no
+# RK4 count below ten does.
+sim_integrator = tsit5
+sim_substeps = 2

@@ -35,8 +35,11 @@ const char kHelp[] =
     "  --qd0 A,B,..              initial joint velocities, rad/s (default 0)\n"
     "  --duration S              plant seconds to simulate (default 4)\n"
     "  --clock lockstep|realtime (default lockstep)\n"
-    "  --substeps N              RK4 steps per period, >= 1 (default: the robot file's sim_substeps,\n"
-    "                            else 10; docs/integrator.md)\n"
+    "  --integrator rk4|tsit5    the plant's fixed-step rule: classic RK4 (4 accel calls a step) or\n"
+    "                            Tsitouras's fifth order (6); default: the robot file's\n"
+    "                            sim_integrator, else rk4 (docs/integrator.md)\n"
+    "  --substeps N              steps per period, >= 1 (default: the robot file's sim_substeps,\n"
+    "                            else 10)\n"
     "  --period-us US            control period, microseconds (default 1000)\n"
     "  --wait-ready S            wait this long for the controller on CTRL_CONFIG (default 10)\n"
     "  --lcm-url URL             LCM URL (default: $LCM_DEFAULT_URL or LCM's default)\n"
@@ -255,7 +258,7 @@ bool parse_args(int argc, char** argv, Options* o) {
     }
     static const char* const kWithValue[] = {"--robot", "--payload-mass", "--payload-inertia", "--disturbance",
                                              "--q0", "--start-xy", "--elbow", "--qd0", "--duration", "--clock",
-                                             "--substeps", "--period-us", "--wait-ready", "--lcm-url", "--spin-us",
+                                             "--substeps", "--integrator", "--period-us", "--wait-ready", "--lcm-url", "--spin-us",
                                              "--payload-com", "--friction", "--coulomb-smoothing", "--start-pose",
                                              "--pulley-radius", "--transport", "--iface", "--can", "--dbc",
                                              // sensor model and friction overrides
@@ -325,6 +328,9 @@ bool parse_args(int argc, char** argv, Options* o) {
       o->realtime = val == "realtime";
     } else if (opt == "--substeps") {
       o->substeps = static_cast<int>(parse_long(opt, val, 1, 100000));
+    } else if (opt == "--integrator") {
+      if (val != "rk4" && val != "tsit5") throw UsageError("--integrator must be rk4 or tsit5, not '" + val + "'");
+      o->integrator = val;
     } else if (opt == "--period-us") {
       o->period_us = parse_long(opt, val, 100, 1000000);
     } else if (opt == "--wait-ready") {

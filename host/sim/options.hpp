@@ -28,6 +28,7 @@ struct Options {
   int spin_us = 0;  // LCM port: busy polling before each wait
   bool realtime = false, quiet = false;
   int substeps = 0;            // 0: the robot file's sim_substeps (run_substeps)
+  std::string integrator;      // rk4 | tsit5; empty: the robot file's sim_integrator
   long period_us = 1000;
 };
 

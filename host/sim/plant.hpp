@@ -18,6 +18,7 @@
 
 #include "rcs/arm2.hpp"
 #include "rcs/dynamics.hpp"
+#include "rcs/integrator.hpp"
 #include "rcs/robot_file.hpp"
 #include "rcs/serial_link.hpp"
 #include "rcs/tendon.hpp"
@@ -71,21 +72,43 @@ class Plant {
   // False if the plant has none.
   virtual bool set_payload(double /*kg*/) { return false; }
   virtual double payload_kg() const { return NAN; }
-  // The robot file's sim_substeps: RK4 steps per period unless --substeps says.
+  // The robot file's sim_integrator and sim_substeps: the step rule and its
+  // steps per period unless --integrator / --substeps say.
+  rcs::StepRule sim_integrator() const { return sim_integrator_; }
   int sim_substeps() const { return sim_substeps_; }
-  void set_sim_substeps(int n) { sim_substeps_ = n; }
+  void set_sim_integrator(rcs::StepRule r, int substeps) {
+    sim_integrator_ = r;
+    sim_substeps_ = substeps;
+  }
 
  private:
+  rcs::StepRule sim_integrator_ = rcs::StepRule::RK4;
   int sim_substeps_ = 10;
 };
 
-// sim_substeps of a robot file (default 10): chosen per robot in docs/integrator.md.
-inline int robot_sim_substeps(const rcs::RobotFile& file) {
-  if (!file.has("sim_substeps")) return 10;
-  const double v = file.number("sim_substeps");
-  if (v != std::floor(v) || v < 1 || v > 100000)
-    throw std::runtime_error(file.where("sim_substeps") + ": 'sim_substeps' must be a whole number in [1, 100000]");
-  return static_cast<int>(v);
+// "rk4" or "tsit5"; false for anything else.
+inline bool parse_step_rule(const std::string& s, rcs::StepRule* r) {
+  if (s == "rk4") *r = rcs::StepRule::RK4;
+  else if (s == "tsit5") *r = rcs::StepRule::Tsit5;
+  else return false;
+  return true;
+}
+inline const char* step_rule_name(rcs::StepRule r) { return r == rcs::StepRule::RK4 ? "rk4" : "tsit5"; }
+
+// sim_integrator (default rk4) and sim_substeps (default 10) of a robot file:
+// chosen per robot in docs/integrator.md.
+inline void set_robot_integrator(const rcs::RobotFile& file, Plant* plant) {
+  rcs::StepRule rule = rcs::StepRule::RK4;
+  if (file.has("sim_integrator") && !parse_step_rule(file.string("sim_integrator"), &rule))
+    throw std::runtime_error(file.where("sim_integrator") + ": 'sim_integrator' must be rk4 or tsit5");
+  int n = 10;
+  if (file.has("sim_substeps")) {
+    const double v = file.number("sim_substeps");
+    if (v != std::floor(v) || v < 1 || v > 100000)
+      throw std::runtime_error(file.where("sim_substeps") + ": 'sim_substeps' must be a whole number in [1, 100000]");
+    n = static_cast<int>(v);
+  }
+  plant->set_sim_integrator(rule, n);
 }
 
 inline double disturbance(const PlantOptions& o, double t) { return o.dist_amp * std::sin(o.dist_omega * t); }
@@ -355,7 +378,7 @@ inline std::unique_ptr<Plant> make_plant(const std::string& path, const PlantOpt
   else if (model == "serial_dh") plant = std::make_unique<SerialPlant>(file, o);
   else if (model == "xjoint") plant = std::make_unique<TendonPlant>(file, o);
   else throw std::runtime_error(path + ": model '" + model + "' has no plant (planar2r, serial_dh or xjoint)");
-  plant->set_sim_substeps(robot_sim_substeps(file));
+  set_robot_integrator(file, plant.get());
   return plant;
 }
 

@@ -6,6 +6,12 @@
 
 namespace rcs_sim {
 
+rcs::StepRule run_integrator(const Options& o, const Plant& plant) {
+  rcs::StepRule r = plant.sim_integrator();
+  if (!o.integrator.empty()) parse_step_rule(o.integrator, &r);  // checked by the option parser
+  return r;
+}
+
 int run_substeps(const Options& o, const Plant& plant) { return o.substeps > 0 ? o.substeps : plant.sim_substeps(); }
 
 SimModel make_sim_model(const Options& o, const Plant& plant) {
@@ -15,6 +21,7 @@ SimModel make_sim_model(const Options& o, const Plant& plant) {
   m.n_steps = static_cast<int64_t>(std::ceil(o.duration * 1e6 / o.period_us - 1e-9));
   m.period_us = o.period_us;
   m.dt_s = o.period_us * 1e-6;
+  m.integrator = run_integrator(o, plant);
   m.substeps = run_substeps(o, plant);
   m.payload_step_kg = o.faults.payload_step_kg;
   return m;
@@ -36,7 +43,7 @@ void step_plant(const SimModel& m, Plant& plant, FaultInjector& inj, SimData* d)
     return plant.accel(t, q, qd, u);
   };
   const rcs::VecN q_start = d->q;
-  rcs::rk4_integrate(d->q, d->qd, d->k * m.dt_s, m.dt_s, m.substeps, accel);
+  rcs::integrate(m.integrator, d->q, d->qd, d->k * m.dt_s, m.dt_s, m.substeps, accel);
   d->tau_applied = plant.joint_torque(q_start, u);
   ++d->k;
 }

@@ -18,7 +18,8 @@ struct SimModel {
   int64_t n_steps = 0;    // plant ticks of --duration
   int64_t period_us = 1000;
   double dt_s = 1e-3;
-  int substeps = 10;      // RK4 steps per period
+  rcs::StepRule integrator = rcs::StepRule::RK4;
+  int substeps = 10;      // steps of the rule per period
   double payload_step_kg = NAN;  // --inject-payload-step-kg
 };
 
@@ -31,7 +32,9 @@ struct SimData {
   rcs::VecN q_sensed, qd_sensed, tau_sensed;
 };
 
-// RK4 steps per period: --substeps, else the robot file's sim_substeps.
+// The step rule and its steps per period: --integrator / --substeps, else the
+// robot file's sim_integrator / sim_substeps.
+rcs::StepRule run_integrator(const Options& o, const Plant& plant);
 int run_substeps(const Options& o, const Plant& plant);
 
 SimModel make_sim_model(const Options& o, const Plant& plant);
@@ -39,7 +42,7 @@ SimData make_sim_data(const SimModel& m, const rcs::VecN& q0, const rcs::VecN& q
 
 inline int64_t t_us(const SimModel& m, const SimData& d) { return d.k * m.period_us; }
 
-// One period [k, k + 1] with the held command, d(t) at every RK4 stage time;
+// One period [k, k + 1] with the held command, d(t) at every stage time;
 // the payload step first if it is due (it changes the plant). k becomes k + 1.
 void step_plant(const SimModel& m, Plant& plant, FaultInjector& inj, SimData* d);
 

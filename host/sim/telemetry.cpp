@@ -115,7 +115,10 @@ void Telemetry::build_config(const Options& o, const SensorModel& sensor, const 
   plant_.describe(&params);
   sensor.describe(&params);
   for (const auto& kv : params) add(kv.first, kv.second);
+  const rcs::StepRule rule = run_integrator(o, plant_);
+  add("integrator_tsit5", rule == rcs::StepRule::Tsit5 ? 1 : 0);
   add("substeps", run_substeps(o, plant_));
+  add("accel_calls_per_tick", rcs::accel_calls_per_step(rule) * run_substeps(o, plant_));
   add("period_us", static_cast<double>(o.period_us));
   add("duration_s", o.duration);
   add("clock_realtime", o.realtime ? 1 : 0);

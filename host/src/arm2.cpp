@@ -53,7 +53,7 @@ Arm2Model load_arm2(const RobotFile& f) {
     ok = ok || is_simulator_key(k);
     if (!ok)
       throw std::runtime_error(f.where(k) + ": unknown key '" + k + "' for model planar2r (known: " + known +
-                               ", sim_substeps)");
+                               ", sim_integrator, sim_substeps)");
   }
   for (const char* k : kKeys)
     if (!f.has(k)) throw std::runtime_error(f.path() + ": missing required key '" + k + "' for model planar2r");

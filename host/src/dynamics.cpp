@@ -232,32 +232,35 @@ void crba_core(const SerialLink& m, SerialLinkData& d, const DynOptions& opt) {
   }
 }
 
-// In-place Cholesky M = L L^T (lower triangle of d.L) and solve L L^T x = b.
-void cholesky_solve(SerialLinkData& d, int n, VecN& x) {
+// M = L D L^T (unit lower L in d.L's strict lower triangle, 1/D_j on its
+// diagonal) and solve M x = b. No square roots, and the solves multiply by
+// 1/D_j: the divisions and square roots of a Cholesky sit on the critical
+// path of every accel call.
+void ldlt_solve(SerialLinkData& d, int n, VecN& x) {
   MatN& L = d.L;
   L = d.M;
+  double D[kMaxJoints];
   for (int j = 0; j < n; ++j) {
-    double s = L(j, j);
-    for (int k = 0; k < j; ++k) s -= L(j, k) * L(j, k);
-    const double ljj = std::sqrt(s);  // NaN if M is not positive definite
-    L(j, j) = ljj;
-    const double inv = 1.0 / ljj;
+    double dj = L(j, j);
+    double ld[kMaxJoints];  // L_jk D_k
+    for (int k = 0; k < j; ++k) {
+      ld[k] = L(j, k) * D[k];
+      dj -= ld[k] * L(j, k);
+    }
+    D[j] = dj;  // <= 0 (or NaN) if M is not positive definite: x becomes non-finite
+    const double inv = 1.0 / dj;
+    L(j, j) = inv;
     for (int i = j + 1; i < n; ++i) {
       double t = L(i, j);
-      for (int k = 0; k < j; ++k) t -= L(i, k) * L(j, k);
+      for (int k = 0; k < j; ++k) t -= L(i, k) * ld[k];
       L(i, j) = t * inv;
     }
   }
-  for (int i = 0; i < n; ++i) {  // L y = b
-    double t = x(i);
-    for (int k = 0; k < i; ++k) t -= L(i, k) * x(k);
-    x(i) = t / L(i, i);
-  }
-  for (int i = n - 1; i >= 0; --i) {  // L^T x = y
-    double t = x(i);
-    for (int k = i + 1; k < n; ++k) t -= L(k, i) * x(k);
-    x(i) = t / L(i, i);
-  }
+  for (int i = 0; i < n; ++i)  // L y = b
+    for (int k = 0; k < i; ++k) x(i) -= L(i, k) * x(k);
+  for (int i = 0; i < n; ++i) x(i) *= L(i, i);  // D z = y
+  for (int i = n - 1; i >= 0; --i)  // L^T x = z
+    for (int k = i + 1; k < n; ++k) x(i) -= L(k, i) * x(k);
 }
 
 }  // namespace
@@ -380,7 +383,7 @@ VecN accel(const SerialLink& m, SerialLinkData& d, const VecN& q, const VecN& qd
   if (opt.friction)
     for (int j = 0; j < n; ++j) x(j) -= friction1(m.links[j], qd(j));
   crba_core(m, d, opt);
-  cholesky_solve(d, n, x);
+  ldlt_solve(d, n, x);
   return x;
 }
 

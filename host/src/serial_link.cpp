@@ -153,7 +153,7 @@ SerialLink load_serial_link(const RobotFile& f, const LoadOptions& opt) {
       for (const char* r : kRequired) known += std::string(known.empty() ? "" : ", ") + r;
       for (const char* r : kOptional) known += std::string(", ") + r;
       throw std::runtime_error(f.where(k) + ": unknown key '" + k + "' for model serial_dh (known: " + known +
-                               ", sim_substeps, pose_<name>)");
+                               ", sim_integrator, sim_substeps, pose_<name>)");
     }
   }
   for (const char* k : kRequired)

@@ -304,7 +304,7 @@ XJointRobot load_xjoint(const RobotFile& f) {
     ok = ok || is_simulator_key(k);
     if (!ok)
       throw std::runtime_error(f.where(k) + ": unknown key '" + k + "' for model xjoint (known: " + known +
-                               ", sim_substeps)");
+                               ", sim_integrator, sim_substeps)");
   }
   for (const char* k : kRequired)
     if (!f.has(k)) throw std::runtime_error(f.path() + ": missing required key '" + k + "' for model xjoint");

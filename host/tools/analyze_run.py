@@ -91,13 +91,20 @@ def hf_power_ratio_all(t, u, cutoff_hz=HF_CUTOFF_HZ):
     return float(hf / total) if total > 0 else 0.0
 
 
+# Steps of a command at most this large (N m, or N for tensions) count as held: far below any
+# drive's resolution, far above the rounding noise a held command carries (1e-13 to 1e-9 N m on
+# the Puma's wrist), which would otherwise count as chatter.
+DU_FLOOR = 1e-6
+
+
 def du_sign_changes_per_s(t, x):
-    """Sign changes of the first difference of x per second (exact zeros ignored,
-    so a held value does not break or make a change)."""
+    """Sign changes of the first difference of x per second (steps of at most DU_FLOOR ignored,
+    so a held value neither breaks nor makes a change)."""
     t, x = _finite_rows(np.asarray(t, float), np.asarray(x, float))
     if len(x) < 3 or t[-1] <= t[0]:
         return None
-    s = np.sign(np.diff(x))
+    d = np.diff(x)
+    s = np.where(np.abs(d) > DU_FLOOR, np.sign(d), 0.0)
     s = s[s != 0]
     return float(np.count_nonzero(s[1:] != s[:-1]) / (t[-1] - t[0]))
 

@@ -1,14 +1,15 @@
 #!/usr/bin/env python3
 """integrator_study [SCENARIO...]: the plant's integrator, chosen with numbers. Each scenario of
 `make run` (default: the Makefile's RUN_SCENARIOS) runs in batch (rcs-batch, the figures of the
-LCM lockstep run) with rcs-sim's RK4 at N sub-steps per 1 ms tick and at a fine reference.
+LCM lockstep run) with rcs-sim's RK4 at N sub-steps per 1 ms tick, with Tsitouras's fifth-order
+rule (tsit5) at N sub-steps, and with RK4 at a fine reference.
 
-Per scenario and N it reports the largest deviation of the closed-loop trajectory from the
+Per scenario and rule it reports the largest deviation of the closed-loop trajectory from the
 reference's (max over t and joints of |e_N(t) - e_ref(t)|, and of alpha for the tendon robot),
-the largest change of the tracking figures against the reference's and against those at the
-current default of 10 sub-steps, and per robot the cheapest N whose figures stay within 1e-9 rad
-of those at 10 in every one of its scenarios that does not state plant.substeps itself. Writes
-docs/integrator.md and out/integrator/integrator.json.
+the largest change of the tracking figures against the reference's and against those of RK4 at
+10 sub-steps, and per robot the rule with the fewest accel calls per tick (4 N for RK4, 6 N for
+tsit5) whose figures stay within 1e-9 rad of RK4 at 10 in every one of its scenarios that does
+not state plant.substeps itself. Writes docs/integrator.md and out/integrator/integrator.json.
 
 The tracking figures, all in rad (the tendon robot's degrees converted): max |e| per joint over
 the run, e at the last tick, analyze_run's e at 2 s, max |e| after the settle times and RMS e;
@@ -39,6 +40,8 @@ DEFAULT_SUBSTEPS = 10      # rcs-sim's default where a robot file states no sim_
 REF_SUBSTEPS = 100         # 10 us RK4 steps
 TOL_RAD = 1e-9
 COUNTS = (1, 2, 3, 5, 10)
+TSIT5_COUNTS = (1, 2)
+CALLS = {"rk4": 4, "tsit5": 6}  # accel calls per sub-step
 DISCRETE = ("final_state", "fault_reason", "safe_mode_commands", "du_sign_changes_per_s", "outcome",
             "t_first_pin_s", "t_fault_s")
 
@@ -77,10 +80,15 @@ def figures(scn, log):
     return rad, {k: r[k] for k in DISCRETE if k in r}, {"t": r["series"]["t"], **traj}
 
 
-def run_one(name, n, build, work):
-    """One batch run of a scenario at n sub-steps (None: the scenario's and robot's own choice)."""
-    scn = scenarios.load(name, [] if n is None else [f"plant.substeps={n}"])
-    log = Path(work) / f"{scn.name}_{n or 'default'}.lcmlog"
+def label(rule, n):
+    return f"{rule} {n}"
+
+
+def run_one(name, n, build, work, rule="rk4"):
+    """One batch run of a scenario with the rule at n sub-steps (n None: the scenario's and robot's
+    own choice of both)."""
+    scn = scenarios.load(name, [] if n is None else [f"plant.integrator={rule}", f"plant.substeps={n}"])
+    log = Path(work) / f"{scn.name}_{rule}_{n or 'default'}.lcmlog"
     t0 = time.monotonic()
     res = scenario.run_scenario_batch(log, scn, build)
     wall = time.monotonic() - t0
@@ -88,29 +96,33 @@ def run_one(name, n, build, work):
         tail = (res["fw_stderr"] + res["sim_stderr"]).strip().splitlines()[-1:]
         raise scenario.RunError(f"{name} at {n} sub-steps: rcs-batch exit {res['rc']}: {' '.join(tail)}")
     rad, discrete, traj = figures(scn, log)
-    substeps = plant_substeps(log)
+    rule_used, substeps = plant_integration(log)
     log.unlink()
-    return {"rad": rad, "discrete": discrete, "traj": traj, "wall_s": wall, "substeps": substeps}
+    return {"rad": rad, "discrete": discrete, "traj": traj, "wall_s": wall, "substeps": substeps,
+            "rule": rule_used}
 
 
-def plant_substeps(log):
-    """The RK4 steps per period the run's plant used (its PLANT_CONFIG)."""
+def plant_integration(log):
+    """(rule, sub-steps per period) the run's plant used (its PLANT_CONFIG)."""
     msgs, _ = analyze_run.read_log(str(log))
-    return int(analyze_run._params(msgs["PLANT_CONFIG"][-1])["substeps"])
+    p = analyze_run._params(msgs["PLANT_CONFIG"][-1])
+    return ("tsit5" if p.get("integrator_tsit5") == 1 else "rk4"), int(p["substeps"])
 
 
-def robot_substeps(name, build, work):
+def robot_integration(name, build, work):
     """What rcs-sim takes for the robot of a scenario when neither it nor the scenario states a
-    count (the robot file's sim_substeps), from a short batch run's PLANT_CONFIG."""
+    rule or count (the robot file's sim_integrator and sim_substeps), from a short batch run's
+    PLANT_CONFIG: (rule, n)."""
     scn = scenarios.load(name, ["duration_s=0.01"])
-    scn.data.get("plant", {}).pop("substeps", None)
+    for k in ("substeps", "integrator"):
+        scn.data.get("plant", {}).pop(k, None)
     log = Path(work) / f"{scn.name}_probe.lcmlog"
     res = scenario.run_scenario_batch(log, scn, build)
     if res["sim_rc"] != 0:
         raise scenario.RunError(f"{name}: rcs-batch exit {res['rc']}: {res['sim_stderr'].strip()[-200:]}")
-    n = plant_substeps(log)
+    used = plant_integration(log)
     log.unlink()
-    return n
+    return used
 
 
 def nan_abs_max(a, b):
@@ -141,34 +153,42 @@ def compare(r, ref, base):
             "fig_change_10": figure_change(r, base), "wall_s": r["wall_s"]}
 
 
-def study(names, counts, build, work, jobs=2, progress=print):
-    """{scenario: {"robot", "stated", "runs": {n: row}}} and per robot its choice."""
-    todo = [(s, n) for s in names for n in sorted(set(counts) | {DEFAULT_SUBSTEPS, REF_SUBSTEPS})]
+def configs(counts, tsit5_counts):
+    """The (rule, n) compared, in the tables' order."""
+    return [("rk4", n) for n in counts] + [("tsit5", n) for n in tsit5_counts]
+
+
+def study(names, counts, build, work, jobs=2, progress=print, tsit5_counts=TSIT5_COUNTS):
+    """{scenario: {"robot", "stated", "runs": {label: row}}} and per robot its choice."""
+    cfgs = configs(counts, tsit5_counts)
+    todo = [(s, c) for s in names for c in dict.fromkeys(cfgs + [("rk4", DEFAULT_SUBSTEPS), ("rk4", REF_SUBSTEPS)])]
     with ThreadPoolExecutor(max_workers=max(1, jobs)) as pool:
-        runs = dict(zip(todo, pool.map(lambda sn: run_one(sn[0], sn[1], build, work), todo)))
+        runs = dict(zip(todo, pool.map(lambda sc: run_one(sc[0], sc[1][1], build, work, sc[1][0]), todo)))
     table = {}
     in_use = {}
     for s in names:
         robot = scenarios.load(s).robot
         if robot not in in_use:
-            in_use[robot] = robot_substeps(s, build, work)
+            in_use[robot] = robot_integration(s, build, work)
         scn = scenarios.load(s)
-        ref, base = runs[(s, REF_SUBSTEPS)], runs[(s, DEFAULT_SUBSTEPS)]
+        ref, base = runs[(s, ("rk4", REF_SUBSTEPS))], runs[(s, ("rk4", DEFAULT_SUBSTEPS))]
         table[s] = {"robot": scn.robot, "stated": stated_substeps(scn),
-                    "runs": {n: compare(runs[(s, n)], ref, base) for n in counts}}
-        progress(f"{s:<24} " + "  ".join(f"{n}: {row['traj_dev_ref']:.1e}/{row['fig_change_ref']:.1e}/"
-                                         f"{row['fig_change_10']:.1e}" for n, row in table[s]["runs"].items()))
-    return table, choose(table, counts), in_use
+                    "runs": {label(*c): compare(runs[(s, c)], ref, base) for c in cfgs}}
+        progress(f"{s:<24} " + "  ".join(f"{k}: {row['traj_dev_ref']:.1e}/{row['fig_change_ref']:.1e}/"
+                                         f"{row['fig_change_10']:.1e}" for k, row in table[s]["runs"].items()))
+    return table, choose(table, cfgs), in_use
 
 
-def choose(table, counts):
-    """Per robot: the cheapest N whose figures stay within TOL_RAD of those at 10 in every scenario of
-    the robot that does not state its own plant.substeps; DEFAULT_SUBSTEPS if none cheaper does."""
+def choose(table, cfgs):
+    """Per robot: the (rule, n) with the fewest accel calls per tick (RK4 first on a tie) whose
+    figures stay within TOL_RAD of RK4 at 10 in every scenario of the robot that does not state
+    its own plant.substeps; RK4 at DEFAULT_SUBSTEPS if none cheaper does."""
     out = {}
+    order = sorted(cfgs, key=lambda c: (CALLS[c[0]] * c[1], c[0] != "rk4"))
     for robot in dict.fromkeys(v["robot"] for v in table.values()):
         rows = [v for v in table.values() if v["robot"] == robot and v["stated"] is None]
-        ok = [n for n in sorted(counts) if all(v["runs"][n]["fig_change_10"] <= TOL_RAD for v in rows)]
-        out[robot] = min(ok + [DEFAULT_SUBSTEPS]) if rows else None
+        ok = [c for c in order if all(v["runs"][label(*c)]["fig_change_10"] <= TOL_RAD for v in rows)]
+        out[robot] = (ok + [("rk4", DEFAULT_SUBSTEPS)])[0] if rows else None
     return out
 
 
@@ -176,37 +196,47 @@ def cell(x):
     return "differs" if x == float("inf") else f"{x:.1e}"
 
 
-def write_doc(path, table, chosen, in_use, counts, wall_s, jobs):
-    head = "| scenario | " + " | ".join(f"N = {n}" for n in counts) + " |"
-    rule = "|---" * (len(counts) + 1) + "|"
+def column(c):
+    return f"RK4 N = {c[1]}" if c[0] == "rk4" else f"Tsit5 N = {c[1]}"
+
+
+def write_doc(path, table, chosen, in_use, cfgs, wall_s, jobs):
+    head = "| scenario | " + " | ".join(column(c) for c in cfgs) + " |"
+    rule = "|---" * (len(cfgs) + 1) + "|"
     ref_rows, base_rows = [head, rule], [head, rule]
     for s, v in table.items():
         pin = f" (states {v['stated']})" if v["stated"] is not None else ""
         ref_rows.append(f"| {s}{pin} | " + " | ".join(f"{cell(r['traj_dev_ref'])} / {cell(r['fig_change_ref'])}"
                                                        for r in v["runs"].values()) + " |")
         base_rows.append(f"| {s}{pin} | " + " | ".join(cell(r["fig_change_10"]) for r in v["runs"].values()) + " |")
-    robots = ["| robot | cheapest N within 1e-9 rad of N = 10 | sim_substeps of the robot file | "
-              "wall s of its scenarios at N = 10 / at that N |", "|---|---|---|---|"]
-    for robot, n in chosen.items():
+    robots = ["| robot | fewest accel calls within 1e-9 rad of RK4 N = 10 | the robot file's sim_integrator, "
+              "sim_substeps | wall s of its scenarios at RK4 N = 10 / at that choice |", "|---|---|---|---|"]
+    for robot, c in chosen.items():
         names = [s for s, v in table.items() if v["robot"] == robot]
-        w10 = sum(table[s]["runs"][DEFAULT_SUBSTEPS]["wall_s"] for s in names)
-        wn = sum(table[s]["runs"][n]["wall_s"] for s in names) if n in counts else float("nan")
-        robots.append(f"| {robot} | {n if n != DEFAULT_SUBSTEPS else '10 (none cheaper)'} | "
-                      f"{in_use[robot]} | {w10:.1f} / {wn:.1f} |")
+        w10 = sum(table[s]["runs"][label("rk4", DEFAULT_SUBSTEPS)]["wall_s"] for s in names)
+        wn = sum(table[s]["runs"][label(*c)]["wall_s"] for s in names)
+        what = f"{column(c)}, {CALLS[c[0]] * c[1]} calls" + (" (none cheaper)" if c == ("rk4", DEFAULT_SUBSTEPS) else "")
+        robots.append(f"| {robot} | {what} | {in_use[robot][0]}, {in_use[robot][1]} | {w10:.1f} / {wn:.1f} |")
+    rk4 = [c[1] for c in cfgs if c[0] == "rk4"]
+    ts = [c[1] for c in cfgs if c[0] == "tsit5"]
     text = f"""# The plant's integrator
 
-Regenerate (about {wall_s / 60:.0f} minutes with {jobs} jobs on 2 cores):
+Regenerate (about {f"{wall_s:.0f} s" if wall_s < 120 else f"{wall_s / 60:.0f} minutes"} with {jobs} jobs on 2 cores):
 
 ```sh
 make integrator-study
 ```
 
-`rcs-sim` (and `rcs-batch`, which steps the same plant) integrates the plant with classic RK4 at
-N sub-steps per 1 ms tick, the held torque constant over the tick and the arm2's disturbance
-evaluated at every stage time: 4 N `accel` calls per tick. N is `--substeps`, else the robot
-file's `sim_substeps`, else 10; a scenario may state `plant.substeps`. Every scenario of `make run`
-runs in batch (`host/tools/integrator_study.py`; batch gives the LCM lockstep run's figures, docs/batch.md)
-at N = {", ".join(map(str, counts))} and at a reference of {REF_SUBSTEPS} ({1000 // REF_SUBSTEPS} us steps).
+`rcs-sim` (and `rcs-batch`, which steps the same plant) integrates the plant with a fixed-step
+Runge-Kutta rule at N sub-steps per 1 ms tick, the held torque constant over the tick and the
+arm2's disturbance evaluated at every stage time. The rules: classic RK4 (4 N `accel` calls per
+tick) and the fifth-order solution of Tsitouras's 5(4) pair, Tsit5 (6 N calls; the pair's error
+estimate is not used). The rule is `--integrator rk4|tsit5`, else the robot file's
+`sim_integrator`, else rk4; N is `--substeps`, else the robot file's `sim_substeps`, else 10. A
+scenario may state `plant.integrator` and `plant.substeps`. Every scenario of `make run` runs in
+batch (`host/tools/integrator_study.py`; batch gives the LCM lockstep run's figures, docs/batch.md)
+with RK4 at N = {", ".join(map(str, rk4))}, Tsit5 at N = {", ".join(map(str, ts))}, and RK4 at a
+reference of {REF_SUBSTEPS} ({1000 // REF_SUBSTEPS} us steps).
 
 The tracking figures, all in rad (the tendon robot's degrees converted): max |e| per joint over
 the run, e at the last tick, `analyze_run`'s e at 2 s, max |e| after the settle times and RMS e;
@@ -222,19 +252,20 @@ of a tracking figure, both in rad.
 
 {chr(10).join(ref_rows)}
 
-## Change of the figures against the default of 10 sub-steps
+## Change of the figures against RK4 at 10 sub-steps
 
-A cell: the largest change of a tracking figure against the run at N = 10, in rad.
+A cell: the largest change of a tracking figure against the run with RK4 at N = 10, in rad.
 
 {chr(10).join(base_rows)}
 
 ## The choice per robot
 
-The cheapest N whose figures stay within 1e-9 rad of those at N = 10 in every scenario of the
-robot that does not state `plant.substeps` itself; the robot file's `sim_substeps` is what
-`rcs-sim` uses (one place; `tests/integration/test_integrator.py` checks that it keeps the
-figures within 1e-9 rad of a finer run). Wall times are of the rcs-batch runs alone (no
-analysis), {jobs} in parallel on a machine shared with other work: a rough guide.
+The rule and N with the fewest `accel` calls per tick whose figures stay within 1e-9 rad of RK4
+at N = 10 in every scenario of the robot that does not state `plant.substeps` itself; the robot
+file's `sim_integrator` and `sim_substeps` are what `rcs-sim` uses (one place;
+`tests/integration/test_integrator.py` checks that they keep the figures within 1e-9 rad of RK4
+at 10). Wall times are of the rcs-batch runs alone (no analysis), {jobs} in parallel on a machine
+shared with other work: a rough guide.
 
 {chr(10).join(robots)}
 """
@@ -247,19 +278,25 @@ NOTES = """
 ## What follows from it
 
 - Where the loop is smooth RK4's error falls as N^-4 (the trajectory deviations against the
-  reference), and a smooth law's figures come within 1e-9 rad of those at N = 10 at far fewer
-  steps: the Puma 560 at two (three leave a margin of about 7x), the arm2's sat and PI-sat laws at
-  the 1 kHz-feasible gain at one.
-- The arm2 keeps ten: its sgn scenarios and its scenarios at the paper's gain (K about 2000, twice
-  the sampled-data limit of 1000, so the boundary layer chatters) are sampled relays whose limit
-  cycle amplifies any difference. Their figures move by 1e-6 to 1e-2 rad at every other N, even
-  between 10 and the reference; no step count makes them reproducible to 1e-9 rad, and
-  docs/smc-paper.md quotes them to three digits.
-- The tendon robot, whose springs and light bars make it the stiffest, keeps ten: five move its
-  CTC figures by 1e-8 to 1e-7 rad. Its diverging CTC of alpha_1 is 6e-9 rad from the reference
-  even at ten.
-- A scenario may state `plant.substeps` (rcs-run `--set plant.substeps=N` too); the choice per
-  robot counts only the scenarios that do not.
+  reference) and Tsit5's faster, and a smooth law's figures come within 1e-9 rad of RK4 at
+  N = 10 at far fewer calls. The Puma 560 takes one Tsit5 step per tick: 6 calls, 5.8e-10 rad
+  from RK4 at ten, against RK4's 8 calls at two (7.5e-10). The arm2's sat and PI-sat laws at
+  the 1 kHz-feasible gain meet it with RK4 at one.
+- The arm2 keeps RK4 at ten: its sgn scenarios and its scenarios at the paper's gain (K about
+  2000, twice the sampled-data limit of 1000, so the boundary layer chatters) are sampled relays
+  whose limit cycle amplifies any difference. Their figures move by 1e-6 to 1e-2 rad with every
+  other rule, even between RK4 at ten and the reference; nothing makes them reproducible to
+  1e-9 rad, and docs/smc-paper.md quotes them to three digits.
+- The tendon robot, whose springs and light bars make it the stiffest, takes two Tsit5 steps:
+  12 calls instead of 40. RK4 at five moves its CTC figures by 1e-8 to 1e-7 rad. Against the
+  reference, two Tsit5 steps are closer than RK4 at ten in every tendon scenario. Its diverging
+  CTC of alpha_1 is the narrowest case: 9.6e-10 rad from RK4 at ten, which itself is 5.9e-9 rad
+  from the reference (two Tsit5 steps: 5.0e-9).
+- du sign changes count steps of u above 1e-6 N m only (`analyze_run.DU_FLOOR`): a held torque
+  carries rounding noise of 1e-13 to 1e-9 N m, whose sign flips had counted as chatter and made
+  the Puma's wrist figure depend on the rule.
+- A scenario may state `plant.integrator` and `plant.substeps` (rcs-run `--set` too); the choice
+  per robot counts only the scenarios that do not state `plant.substeps`.
 """
 
 
@@ -270,16 +307,20 @@ def main(argv=None):
     ap.add_argument("--build", default=str(ROOT / "build"), help="build folder (default build/)")
     ap.add_argument("--out", default=str(ROOT / "out"), help="the JSON goes to OUT/integrator/ (default out/)")
     ap.add_argument("--substeps", default=",".join(map(str, COUNTS)),
-                    help=f"sub-step counts to compare (default {','.join(map(str, COUNTS))}; 10 is always run)")
+                    help=f"RK4 sub-step counts to compare (default {','.join(map(str, COUNTS))}; 10 is always run)")
+    ap.add_argument("--tsit5-substeps", default=",".join(map(str, TSIT5_COUNTS)),
+                    help=f"Tsit5 sub-step counts to compare (default {','.join(map(str, TSIT5_COUNTS))}; '' for none)")
     ap.add_argument("--jobs", type=int, default=2, help="batch runs in parallel (default 2)")
     ap.add_argument("--doc", default=str(ROOT / "docs/integrator.md"), help="Markdown page to write ('' for none)")
     a = ap.parse_args(argv)
     try:
         counts = sorted({int(x) for x in a.substeps.split(",")} | {DEFAULT_SUBSTEPS})
-        if min(counts) < 1:
+        ts_counts = sorted({int(x) for x in a.tsit5_substeps.split(",") if x.strip()})
+        if min(counts + ts_counts) < 1:
             raise ValueError
     except ValueError:
-        print(f"integrator_study: --substeps: a comma list of whole numbers >= 1, not {a.substeps!r}", file=sys.stderr)
+        print(f"integrator_study: --substeps/--tsit5-substeps: a comma list of whole numbers >= 1, not "
+              f"{a.substeps!r}/{a.tsit5_substeps!r}", file=sys.stderr)
         return 2
     if not (Path(a.build) / "bin/rcs-batch").exists():
         print(f"integrator_study: {Path(a.build) / 'bin/rcs-batch'} is missing: run `make all`", file=sys.stderr)
@@ -296,19 +337,21 @@ def main(argv=None):
     t0 = time.monotonic()
     with tempfile.TemporaryDirectory() as work:
         try:
-            table, chosen, in_use = study(names, counts, a.build, work, a.jobs, lambda m: print(m, flush=True))
+            table, chosen, in_use = study(names, counts, a.build, work, a.jobs, lambda m: print(m, flush=True),
+                                          ts_counts)
         except scenario.RunError as e:
             print(f"integrator_study: {e}", file=sys.stderr)
             return 1
     wall = time.monotonic() - t0
-    for robot, n in chosen.items():
-        print(f"{robot}: cheapest N within {TOL_RAD:g} rad of N = 10: {n}; rcs-sim takes {in_use[robot]} (the robot file)")
+    for robot, c in chosen.items():
+        print(f"{robot}: fewest accel calls within {TOL_RAD:g} rad of RK4 at 10: {label(*c)}; "
+              f"rcs-sim takes {label(*in_use[robot])} (the robot file)")
     out = Path(a.out) / "integrator"
     out.mkdir(parents=True, exist_ok=True)
     (out / "integrator.json").write_text(json.dumps({"reference_substeps": REF_SUBSTEPS, "tol_rad": TOL_RAD,
                                                      "chosen": chosen, "in_use": in_use, "scenarios": table}, indent=1) + "\n")
     if a.doc:
-        write_doc(Path(a.doc), table, chosen, in_use, counts, wall, a.jobs)
+        write_doc(Path(a.doc), table, chosen, in_use, configs(counts, ts_counts), wall, a.jobs)
         print(f"integrator_study: wrote {a.doc}, {out / 'integrator.json'} ({wall:.0f} s)")
     return 0
 

@@ -357,6 +357,18 @@ def test_du_sign_changes_ignore_held_values():
     assert ar.du_sign_changes_per_s(np.arange(9) / FS, u) == pytest.approx(2 / 0.008)
 
 
+def test_du_sign_changes_ignore_rounding_noise_on_a_held_command():
+    rng = np.random.default_rng(3)
+    held = 2.5 + rng.uniform(-1e-9, 1e-9, T_WIN.size)       # a held torque and its rounding noise
+    assert ar.du_sign_changes_per_s(T_WIN, held) == 0.0
+    # the same noise on a 5 Hz sine: its 2 extrema per period, 25 in 2.5 s, still count
+    u = np.sin(2 * np.pi * 5 * T_WIN) + rng.uniform(-1e-9, 1e-9, T_WIN.size)
+    assert ar.du_sign_changes_per_s(T_WIN, u) == pytest.approx(25 / 2.5, abs=0.5)
+    # steps just above the floor are a command's: an alternating 2e-6 N m is chatter
+    alt = 2e-6 * np.where(np.arange(T_WIN.size) % 2 == 0, 1.0, -1.0)
+    assert ar.du_sign_changes_per_s(T_WIN, alt) == pytest.approx(1000, rel=2e-3)
+
+
 # ---------------------------------------------------------------- analysis of a run
 
 @pytest.fixture(scope="module")

@@ -1,8 +1,8 @@
-"""The plant's RK4 step count per robot (the robot file's sim_substeps, read by rcs-sim;
-docs/integrator.md). Where a robot takes fewer than ten steps per period, every one of its `make
-run` scenarios keeps its tracking figures within 1e-9 rad of a run integrated finer, at ten; where
-it keeps ten, a cheaper count moves a figure by more. All runs in batch (rcs-batch), whose
-figures are the LCM lockstep run's."""
+"""The plant's integrator per robot (the robot file's sim_integrator and sim_substeps, read by
+rcs-sim; docs/integrator.md). Where a robot takes fewer accel calls per tick than RK4 at ten steps,
+every one of its `make run` scenarios keeps its tracking figures within 1e-9 rad of a run with RK4
+at ten; where it keeps RK4 at ten, a cheaper count moves a figure by more. All runs in batch
+(rcs-batch), whose figures are the LCM lockstep run's."""
 import subprocess
 
 import pytest
@@ -28,24 +28,34 @@ def test_every_make_run_robot_is_covered():
 
 
 @pytest.mark.parametrize("robot", ROBOTS)
-def test_the_robot_files_count_keeps_the_figures(batch, tmp_path, robot):
+def test_the_robot_files_rule_keeps_the_figures(batch, tmp_path, robot):
     names = [s for s in MAKE_RUN if scenarios.load(s).robot == robot and study.stated_substeps(scenarios.load(s)) is None]
-    n = study.robot_substeps(names[0], batch, tmp_path)
-    if n >= FINE:
-        pytest.skip(f"{robot} keeps {n} steps per period (test_a_cheaper_count_moves_the_figures)")
+    rule, n = study.robot_integration(names[0], batch, tmp_path)
+    if (rule, n) == ("rk4", FINE):
+        pytest.skip(f"{robot} keeps RK4 at {n} steps per period (test_a_cheaper_count_moves_the_figures)")
+    assert study.CALLS[rule] * n < study.CALLS["rk4"] * FINE
     for name in names:
         own = study.run_one(name, None, batch, tmp_path)
         fine = study.run_one(name, FINE, batch, tmp_path)
-        assert (own["substeps"], fine["substeps"]) == (n, FINE)       # rcs-sim took the robot file's count
+        assert (own["rule"], own["substeps"]) == (rule, n)           # rcs-sim took the robot file's choice
+        assert (fine["rule"], fine["substeps"]) == ("rk4", FINE)
         change = study.figure_change(own, fine)
-        assert change <= TOL_RAD, f"{name} at {n} steps: a figure moves by {change:.2e} rad from {FINE}"
+        assert change <= TOL_RAD, f"{name} with {rule} at {n} steps: a figure moves by {change:.2e} rad from RK4 at {FINE}"
 
 
-# Robots that keep ten: a scenario of theirs whose figures move by more than 1e-9 rad at five.
-@pytest.mark.parametrize("robot,name", [("arm2", "arm2_sgn"), ("xjoint2", "tendon_ctc_alpha2")])
-def test_a_cheaper_count_moves_the_figures(batch, tmp_path, robot, name):
-    assert study.robot_substeps(name, batch, tmp_path) == FINE
-    change = study.figure_change(study.run_one(name, 5, batch, tmp_path), study.run_one(name, FINE, batch, tmp_path))
+# Each robot's choice is the cheapest: a scenario of the robot whose figures move by more than
+# 1e-9 rad with the next cheaper rule (RK4 at five for the arm2, which keeps RK4 at ten).
+@pytest.mark.parametrize("robot,name,own,cheaper", [
+    ("arm2", "arm2_sgn", ("rk4", FINE), ("rk4", 5)),
+    ("puma560", "puma560_pi_sat", ("tsit5", 1), ("rk4", 1)),
+    ("xjoint2", "tendon_ctc_alpha2", ("tsit5", 2), ("rk4", 2)),
+    ("xjoint2", "tendon_ctc_alpha2", ("tsit5", 2), ("tsit5", 1))])
+def test_a_cheaper_rule_moves_the_figures(batch, tmp_path, robot, name, own, cheaper):
+    assert scenarios.load(name).robot == robot
+    assert study.robot_integration(name, batch, tmp_path) == own
+    assert study.CALLS[cheaper[0]] * cheaper[1] < study.CALLS[own[0]] * own[1]
+    change = study.figure_change(study.run_one(name, cheaper[1], batch, tmp_path, cheaper[0]),
+                                 study.run_one(name, FINE, batch, tmp_path))
     assert change > TOL_RAD
 
 
@@ -55,6 +65,16 @@ def test_the_comparison_sees_a_coarse_integration(batch, tmp_path):
     fine = study.run_one("puma560_pi_sat", FINE, batch, tmp_path)
     assert TOL_RAD < study.figure_change(coarse, fine) < 1e-6
     assert study.figure_change(fine, fine) == 0.0
+
+
+@pytest.mark.parametrize("value", ["euler", "1"])
+def test_a_bad_sim_integrator_is_one_line_exit_2(batch, tmp_path, value):
+    text = (scenarios.ROOT / "host/robots/puma560.robot").read_text()
+    robot = tmp_path / "bad.robot"
+    robot.write_text(text.replace("\nsim_integrator = ", f"\nsim_integrator = {value}  # ", 1))
+    p = subprocess.run([str(batch / "bin/rcs-sim"), "--robot", str(robot), "--start-pose", "qz", "--duration", "0.01"],
+                       capture_output=True, text=True, timeout=30)
+    assert p.returncode == 2 and len(p.stderr.splitlines()) == 1 and "sim_integrator" in p.stderr, p.stderr
 
 
 @pytest.mark.parametrize("value", ["0", "2.5", "fast"])

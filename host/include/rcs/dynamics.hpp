@@ -72,7 +72,7 @@ VecN friction(const SerialLink& model, const VecN& qd);
 //   qdd = M^-1 (tau - C qd - G [- F(qd)])
 // with M including G^2 Jm when opt.motor_inertia, F when opt.friction
 // (defaults: both, as the toolbox's accel). M by CRBA, the bias by one RNE
-// pass with qdd = 0, then an n x n Cholesky solve. Cheaper than the
+// pass with qdd = 0, then an n x n LDL^T solve. Cheaper than the
 // toolbox's Walker-Orin method 1 (n + 1 RNE calls), same result.
 VecN accel(const SerialLink& model, SerialLinkData& d, const VecN& q, const VecN& qd, const VecN& tau,
            const DynOptions& opt = {});

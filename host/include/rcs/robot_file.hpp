@@ -55,7 +55,8 @@ class RobotFile {
 RobotFile load_robot_file(const std::string& path);
 
 // The simulator's own keys, which every model's loader accepts and leaves to
-// rcs-sim: sim_substeps, the RK4 steps per control period (docs/integrator.md).
-inline bool is_simulator_key(const std::string& key) { return key == "sim_substeps"; }
+// rcs-sim: sim_integrator (rk4 or tsit5) and sim_substeps, its steps per
+// control period (docs/integrator.md).
+inline bool is_simulator_key(const std::string& key) { return key == "sim_substeps" || key == "sim_integrator"; }
 
 }  // namespace rcs
