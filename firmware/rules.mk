@@ -20,17 +20,25 @@ ARM_CFLAGS := -std=c11 -O2 -mcpu=cortex-m4 -mthumb -mfloat-abi=hard -mfpu=fpv4-s
               -ffreestanding -fno-builtin -Wall -Wextra -Werror -Ifirmware/core
 FW_ARM_OBJS := $(patsubst %.c,$(OBJ)/arm/%.o,$(FW_CORE_SRCS))
 
-$(OBJ)/firmware/core/%.o: firmware/core/%.c
+# FW_OPT: rcs-fw and rcs-batch's firmware at -O3. GCC 12 at -O2 leaves the
+# RNE's 3-vector helpers out of line (one Puma RNE pass 0.83 -> 0.51 us); with
+# the simulator's objects at HOST_OPT too, the Puma in batch went from 97.7x to
+# 100.1x (rcs-batch --time, median of 15). Without -ffast-math and with -std=c11
+# (no contraction) the arithmetic is the same: every per-tick message of the
+# logs is the same byte for byte as at -O2. The microcontroller images keep
+# their own flags (firmware/mcu).
+FW_OPT ?= -O3
+$(OBJ)/firmware/core/%.o: firmware/core/%.c firmware/rules.mk
 	@mkdir -p $(dir $@)
-	$(CC) $(CFLAGS) -fPIC $(FW_INC) -c $< -o $@
+	$(CC) $(CFLAGS) $(FW_OPT) -fPIC $(FW_INC) -c $< -o $@
 
-$(OBJ)/firmware/common/%.o: firmware/common/%.c
+$(OBJ)/firmware/common/%.o: firmware/common/%.c firmware/rules.mk
 	@mkdir -p $(dir $@)
-	$(CC) $(CFLAGS) -fPIC $(FW_INC) -c $< -o $@
+	$(CC) $(CFLAGS) $(FW_OPT) -fPIC $(FW_INC) -c $< -o $@
 
-$(OBJ)/firmware/app/%.o: firmware/app/%.c | $(LCM_GEN_STAMP)
+$(OBJ)/firmware/app/%.o: firmware/app/%.c firmware/rules.mk | $(LCM_GEN_STAMP)
 	@mkdir -p $(dir $@)
-	$(CC) $(CFLAGS) $(FW_INC) $(LCM_CFLAGS) -c $< -o $@
+	$(CC) $(CFLAGS) $(FW_OPT) $(FW_INC) $(LCM_CFLAGS) -c $< -o $@
 
 $(OBJ)/arm/firmware/core/%.o: firmware/core/%.c
 	@mkdir -p $(dir $@)

@@ -9,8 +9,9 @@ HOST_INC      := -Ihost/include
 # -fPIC: the rcs Python extension (host/python) links this same library
 # rather than compiling host/src a second time (this file is a prerequisite:
 # objects of an older build without the flag are rebuilt).
-# HOST_OPT: the plants' dynamics at -O3, measured in rcs-batch --profile: the
-# Puma's plant step 16.8 -> 12.5 us a tick, the tendon robot's 88 -> 68 us,
+# HOST_OPT: the plants' dynamics (and rcs-sim's and rcs-batch's objects) at
+# -O3, measured in rcs-batch --profile: the Puma's plant step 16.8 -> 12.5 us
+# a tick, the tendon robot's 88 -> 68 us,
 # with every per-tick message of both logs the same byte for byte as at -O2
 # (no -ffast-math or -march: the same floating-point operations in the same order).
 HOST_OPT ?= -O3
@@ -25,9 +26,9 @@ $(OBJ)/host/src/%.o: host/src/%.cpp host/rules.mk
 # then reads back 0.0 for every double (checked at start-up by rcs-sim).
 HOST_LCM_CXXFLAGS := -I$(GEN)/cpp -Ilcmtypes -fno-strict-aliasing
 
-$(OBJ)/host/sim/%.o: host/sim/%.cpp | $(LCM_GEN_STAMP)
+$(OBJ)/host/sim/%.o: host/sim/%.cpp host/rules.mk | $(LCM_GEN_STAMP)
 	@mkdir -p $(dir $@)
-	$(CXX) $(CXXFLAGS) $(HOST_LCM_CXXFLAGS) $(HOST_INC) -c $< -o $@
+	$(CXX) $(CXXFLAGS) $(HOST_OPT) $(HOST_LCM_CXXFLAGS) $(HOST_INC) -c $< -o $@
 
 $(HOST_LIB): $(HOST_LIB_OBJS)
 	@mkdir -p $(dir $@)

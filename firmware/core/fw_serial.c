@@ -55,17 +55,27 @@ static void link_transform(const fw_serial_model *m, int i, double qi, double *R
     }
 }
 
-void fw_serial_rne(const fw_serial_model *m, const double *q, const double *qd, const double *qdd,
-                   const double *gravity, int flags, double *tau)
+typedef struct {
+    double R[FW_MAX_JOINTS][9], P[FW_MAX_JOINTS][3];
+} link_frames;
+
+static void link_transforms(const fw_serial_model *m, const double *q, link_frames *lf)
+{
+    for (int i = 0; i < m->n; ++i) link_transform(m, i, q[i], lf->R[i], lf->P[i]);
+}
+
+/* The Newton-Euler recursion on link transforms already computed: the M(q)
+ * columns reuse one set of them (the sines and cosines were most of a column). */
+static void rne_pass(const fw_serial_model *m, const link_frames *lf, const double *qd, const double *qdd,
+                     const double *g, int flags, double *tau)
 {
     const int n = m->n;
-    const double *g = gravity ? gravity : m->gravity_m_s2;
-    double R[FW_MAX_JOINTS][9], P[FW_MAX_JOINTS][3], F[FW_MAX_JOINTS][3], N[FW_MAX_JOINTS][3];
+    const double (*R)[9] = lf->R, (*P)[3] = lf->P;
+    double F[FW_MAX_JOINTS][3], N[FW_MAX_JOINTS][3];
     /* Base acceleration -g carries gravity (Luh, Walker and Paul). */
     double w[3] = {0, 0, 0}, wd[3] = {0, 0, 0}, vd[3] = {-g[0], -g[1], -g[2]};
     for (int i = 0; i < n; ++i) {
         double t1[3], t2[3], t3[3], wn[3], wdn[3], vdn[3];
-        link_transform(m, i, q[i], R[i], P[i]);
         const double *Ri = R[i], *p = P[i];
         if (!m->modified) {
             /* joint i moves about z_{i-1}; everything below in frame i */
@@ -181,14 +191,24 @@ void fw_serial_rne(const fw_serial_model *m, const double *q, const double *qd, 
     }
 }
 
+void fw_serial_rne(const fw_serial_model *m, const double *q, const double *qd, const double *qdd,
+                   const double *gravity, int flags, double *tau)
+{
+    link_frames lf;
+    link_transforms(m, q, &lf);
+    rne_pass(m, &lf, qd, qdd, gravity ? gravity : m->gravity_m_s2, flags, tau);
+}
+
 void fw_serial_inertia(const fw_serial_model *m, const double *q, int flags, double *M)
 {
     const int n = m->n;
     const double zero3[3] = {0, 0, 0};
     double zero[FW_MAX_JOINTS] = {0}, e[FW_MAX_JOINTS] = {0}, col[FW_MAX_JOINTS];
+    link_frames lf;
+    link_transforms(m, q, &lf);
     for (int j = 0; j < n; ++j) {
         e[j] = 1.0;
-        fw_serial_rne(m, q, zero, e, zero3, flags & FW_RNE_MOTOR_INERTIA, col);
+        rne_pass(m, &lf, zero, e, zero3, flags & FW_RNE_MOTOR_INERTIA, col);
         e[j] = 0.0;
         for (int i = 0; i < n; ++i) M[i * n + j] = col[i];
     }

@@ -40,8 +40,8 @@ void fw_serial_prepare(fw_serial_model *m);
 void fw_serial_rne(const fw_serial_model *m, const double *q, const double *qd, const double *qdd,
                    const double *gravity, int flags, double *tau);
 
-/* Joint-space inertia M(q) (n x n, row-major) from n RNE evaluations
- * (FW_RNE_MOTOR_INERTIA adds G^2 Jm to the diagonal). */
+/* Joint-space inertia M(q) (n x n, row-major) from n RNE recursions on one
+ * set of link transforms (FW_RNE_MOTOR_INERTIA adds G^2 Jm to the diagonal). */
 void fw_serial_inertia(const fw_serial_model *m, const double *q, int flags, double *M);
 
 /* The model with a point mass (kg) rigidly added at payload_com_m of the last link. */

@@ -111,15 +111,15 @@ void firmware_config_status(fw_app* a) {
 }  // namespace
 
 BatchResult run_batch(fw_app* a, const Options& o, Plant& plant, const VecN& q0, const VecN& qd0, LogWriter& log,
-                      TickCosts* costs) {
+                      TickCosts* costs, bool sections) {
   Sim s(o, plant, q0, qd0, log);
   fw_lcm_open_sink(&BatchPort::on_firmware_message, &s.port, a->s.model.n, &a->port);
   s.tel.publish_config(0);
   firmware_config_status(a);
   send_state(s);
-  Laps laps{costs != nullptr};
+  Laps laps{costs != nullptr && sections};
   TickCosts sum;
-  if (costs) log.time_into(&sum.log_ns);
+  if (laps.on) log.time_into(&sum.log_ns);
   const int64_t t0 = now_ns(), cpu0 = now_ns(CLOCK_PROCESS_CPUTIME_ID);
   laps.t = t0;
   bool fw_done = false;

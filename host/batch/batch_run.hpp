@@ -31,7 +31,9 @@ struct BatchResult {
   int64_t steps = 0;       // plant ticks
 };
 
+// costs: the loop's wall and CPU time, and with sections the per-tick breakdown too
+// (its clock reads cost about 0.5 us a tick, so a ratio to real time is measured without).
 BatchResult run_batch(fw_app* a, const rcs_sim::Options& o, rcs_sim::Plant& plant, const rcs::VecN& q0,
-                      const rcs::VecN& qd0, LogWriter& log, TickCosts* costs);
+                      const rcs::VecN& qd0, LogWriter& log, TickCosts* costs, bool sections = true);
 
 }  // namespace rcs_batch

@@ -22,7 +22,7 @@ using rcs_batch::TickCosts;
 enum Exit { kOk = 0, kError = 1, kUsage = 2, kFault = 3, kStopped = 4 };
 
 const char kUsageText[] =
-    "usage: rcs-batch [--log FILE] [--profile] --fw FIRMWARE_OPTIONS... --sim SIMULATOR_OPTIONS...\n"
+    "usage: rcs-batch [--log FILE] [--profile | --time] --fw FIRMWARE_OPTIONS... --sim SIMULATOR_OPTIONS...\n"
     "One lockstep closed loop in one process: rcs-fw's tick and rcs-sim's plant tick alternate,\n"
     "each built from its own options (rcs-fw --help, rcs-sim --help: give --robot, --duration and\n"
     "the rest to both, as to the two programs), the state and the command handed over as the\n"
@@ -31,7 +31,9 @@ const char kUsageText[] =
     "  --log FILE    the run's log (default: none; the messages are still encoded)\n"
     "  --profile     where a tick's time goes, one JSON line on stdout (per tick in us: fw_tick,\n"
     "                plant_step, state_out, command_in, total; log_write is part of fw_tick and\n"
-    "                state_out); the clock reads add about 0.3 us per tick\n"
+    "                state_out); the clock reads add about 0.5 us per tick\n"
+    "  --time        the loop's wall and CPU time and its ratio to real time only, as one JSON line\n"
+    "                (per_tick_us holds the total): no clock reads inside the loop\n"
     "  --fw ...      the firmware's options, up to --sim\n"
     "  --sim ...     the simulator's options, to the end\n"
     "  --help        this text\n"
@@ -42,7 +44,7 @@ fw_app g_app;
 
 struct Args {
   std::string log;
-  bool profile = false, help = false;
+  bool profile = false, time = false, help = false;
   std::vector<char*> fw, sim;  // each with a program name first, as argv
 };
 
@@ -67,6 +69,8 @@ std::string split_args(int argc, char** argv, Args* a) {
       a->help = true;
     } else if (arg == "--profile") {
       a->profile = true;
+    } else if (arg == "--time") {
+      a->time = true;
     } else if (arg == "--log") {
       if (i + 1 >= argc) return "--log needs a FILE";
       a->log = argv[++i];
@@ -75,6 +79,7 @@ std::string split_args(int argc, char** argv, Args* a) {
     }
   }
   if (a->help) return "";
+  if (a->profile && a->time) return "--profile and --time exclude each other";
   if (!saw_fw || !saw_sim) return "give the firmware's options after --fw and the simulator's after --sim";
   return "";
 }
@@ -129,17 +134,22 @@ int simulator_setup(std::vector<char*>& argv, rcs_sim::Options* o, std::unique_p
   return 0;
 }
 
-void print_profile(const TickCosts& c, double plant_s) {
+void print_profile(const TickCosts& c, double plant_s, bool sections) {
   const double k = c.ticks > 0 ? 1e3 * static_cast<double>(c.ticks) : 1.0;  // ns -> us per tick
   const int64_t other = c.total_ns - c.fw_ns - c.plant_ns - c.state_ns - c.command_ns;
   std::printf("{\"ticks\": %lld, \"plant_s\": %.6f, \"wall_s\": %.6f, \"ratio_real_time\": %.2f, \"cpu_s\": %.6f, "
-              "\"ratio_real_time_cpu\": %.2f, \"per_tick_us\": "
-              "{\"fw_tick\": %.3f, \"plant_step\": %.3f, \"state_out\": %.3f, \"command_in\": %.3f, \"other\": %.3f, "
-              "\"total\": %.3f, \"log_write\": %.3f}}\n",
+              "\"ratio_real_time_cpu\": %.2f, \"per_tick_us\": ",
               static_cast<long long>(c.ticks), plant_s, c.total_ns * 1e-9,
               c.total_ns > 0 ? plant_s / (c.total_ns * 1e-9) : 0.0, c.cpu_ns * 1e-9,
-              c.cpu_ns > 0 ? plant_s / (c.cpu_ns * 1e-9) : 0.0, c.fw_ns / k, c.plant_ns / k, c.state_ns / k,
-              c.command_ns / k, other / k, c.total_ns / k, c.log_ns / k);
+              c.cpu_ns > 0 ? plant_s / (c.cpu_ns * 1e-9) : 0.0);
+  if (!sections) {
+    std::printf("{\"total\": %.3f}}\n", c.total_ns / k);
+    return;
+  }
+  std::printf(
+      "{\"fw_tick\": %.3f, \"plant_step\": %.3f, \"state_out\": %.3f, \"command_in\": %.3f, \"other\": %.3f, "
+      "\"total\": %.3f, \"log_write\": %.3f}}\n",
+      c.fw_ns / k, c.plant_ns / k, c.state_ns / k, c.command_ns / k, other / k, c.total_ns / k, c.log_ns / k);
 }
 
 }  // namespace
@@ -174,7 +184,7 @@ int main(int argc, char** argv) {
   TickCosts costs;
   rcs_batch::BatchResult r;
   try {
-    r = rcs_batch::run_batch(a, o, *plant, q0, qd0, log, args.profile ? &costs : nullptr);
+    r = rcs_batch::run_batch(a, o, *plant, q0, qd0, log, args.profile || args.time ? &costs : nullptr, args.profile);
   } catch (const std::exception& e) {
     std::fprintf(stderr, "rcs-batch: %s\n", e.what());
     return kError;
@@ -184,7 +194,7 @@ int main(int argc, char** argv) {
     std::fprintf(stderr, "rcs-batch: writing %s failed\n", args.log.c_str());
     return kError;
   }
-  if (args.profile) print_profile(costs, static_cast<double>(r.steps) * o.period_us * 1e-6);
+  if (args.profile || args.time) print_profile(costs, static_cast<double>(r.steps) * o.period_us * 1e-6, args.profile);
   if (r.sim_code != rcs_sim::kOk) return r.sim_code == rcs_sim::kStopped ? kStopped : kError;
   return r.fw_fault ? kFault : kOk;
 }

@@ -6,9 +6,9 @@ HOST_BATCH_OBJS := $(patsubst host/batch/%.cpp,$(OBJ)/host/batch/%.o,$(wildcard 
 BATCH_FW_OBJS   := $(filter-out $(OBJ)/firmware/app/main.o $(OBJ)/firmware/app/usage.o,$(FW_APP_OBJS)) $(FW_COMMON_OBJS)
 BATCH_SIM_OBJS  := $(filter-out $(OBJ)/host/sim/main.o,$(HOST_SIM_OBJS))
 
-$(OBJ)/host/batch/%.o: host/batch/%.cpp | $(LCM_GEN_STAMP)
+$(OBJ)/host/batch/%.o: host/batch/%.cpp host/rules.mk | $(LCM_GEN_STAMP)
 	@mkdir -p $(dir $@)
-	$(CXX) $(CXXFLAGS) $(HOST_LCM_CXXFLAGS) $(HOST_INC) -Ihost/sim $(FW_INC) -I$(GEN)/c $(LCM_CFLAGS) -c $< -o $@
+	$(CXX) $(CXXFLAGS) $(HOST_OPT) $(HOST_LCM_CXXFLAGS) $(HOST_INC) -Ihost/sim $(FW_INC) -I$(GEN)/c $(LCM_CFLAGS) -c $< -o $@
 
 $(HOST_BATCH): $(HOST_BATCH_OBJS) $(BATCH_SIM_OBJS) $(BATCH_FW_OBJS) $(HOST_LIB) $(LIB_FW_CORE) $(LIB_LCMTYPES)
 	@mkdir -p $(dir $@)

@@ -111,7 +111,10 @@ inline void set_robot_integrator(const rcs::RobotFile& file, Plant* plant) {
   plant->set_sim_integrator(rule, n);
 }
 
-inline double disturbance(const PlantOptions& o, double t) { return o.dist_amp * std::sin(o.dist_omega * t); }
+// d(t); no sin() when there is none (accel calls it at every stage).
+inline double disturbance(const PlantOptions& o, double t) {
+  return o.dist_amp == 0 ? 0.0 : o.dist_amp * std::sin(o.dist_omega * t);
+}
 
 class Arm2Plant : public Plant {
  public:
@@ -256,7 +259,8 @@ class SerialPlant : public Plant {
       const rcs::Link& l = m_.links[j];
       if (viscous_) f(j) += l.B_link * qd(j);
       if (coulomb_) {
-        const double s = std::tanh(qd(j) / o_.coulomb_smoothing);
+        const double x = qd(j) / o_.coulomb_smoothing;  // tanh(x) is 1.0 in double for |x| > 19.1:
+        const double s = std::abs(x) > 20 ? std::copysign(1.0, x) : std::tanh(x);  // no expm1 there
         f(j) += s > 0 ? s * l.Tc_pos_link : -s * l.Tc_neg_link;
       }
       f(j) *= scale_(j);

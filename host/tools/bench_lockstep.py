@@ -6,8 +6,10 @@ of `make run`; medians of a few repeats, with the per-tick cost breakdown.
 
 The ratio is plant time over the loop's wall time: over LCM from the
 logger's receive stamps of the first and the last ARM_STATE, in batch from
-rcs-batch --profile (its loop, set-up excluded). The breakdown is rcs-batch's
-(the firmware's tick with its messages, the plant's RK4 step, the state out
+rcs-batch --time (its loop, set-up excluded, no clock reads inside it; 3 runs
+per repeat, each takes tens of ms). The breakdown is rcs-batch --profile's,
+whose clock reads make its ticks about 0.5 us longer
+(the firmware's tick with its messages, the plant's step, the state out
 and the command in, both encoded, logged and decoded; "(log)" is the part of
 them spent writing the log); over LCM the rest of a
 tick, LCM's per-tick time less the batch's, is the transport (syscalls,
@@ -56,20 +58,30 @@ def lcm_run(scn, build, log, spin_us=0):
             "per_tick_us": loop_s / ticks * 1e6}
 
 
-def batch_run(scn, build, log):
-    """One rcs-batch run with --profile: its JSON line plus the process's wall time."""
+def batch_once(scn, build, log, flag):
+    """One rcs-batch run with --time or --profile: (its JSON line, the process's wall time)."""
     kw = scn.run_kwargs()
     cmd = scenario.batch_command(log, scn.fw_args(), scn.sim_args(), build, kw.get("duration_s", 4.0), kw["clock"],
-                                 kw["robot"], profile=True)
+                                 kw["robot"])
+    cmd.insert(1, flag)
     t0 = time.monotonic()
     p = subprocess.run(cmd, capture_output=True, text=True, timeout=600)
     process_s = time.monotonic() - t0
     if p.returncode != 0:
         raise RuntimeError(f"{scn.name} in batch failed (exit {p.returncode}): {p.stderr.strip().splitlines()[-1:]}")
-    r = json.loads(p.stdout.strip().splitlines()[-1])
-    return {"ticks": r["ticks"], "loop_s": r["wall_s"], "ratio": r["ratio_real_time"], "process_s": process_s,
-            "ratio_cpu": r["ratio_real_time_cpu"],
-            "per_tick_us": r["per_tick_us"]["total"], "parts_us": {k: r["per_tick_us"][k] for k in PARTS + ("log_write",)}}
+    return json.loads(p.stdout.strip().splitlines()[-1]), process_s
+
+
+def batch_run(scn, build, log, timed=3):
+    """The median of `timed` rcs-batch --time runs (ratio, loop) and one --profile run (breakdown)."""
+    runs = [batch_once(scn, build, log, "--time") for _ in range(timed)]
+    prof, _ = batch_once(scn, build, log, "--profile")
+    med = lambda f: statistics.median(f(r, t) for r, t in runs)  # noqa: E731
+    return {"ticks": runs[0][0]["ticks"], "loop_s": med(lambda r, t: r["wall_s"]),
+            "ratio": med(lambda r, t: r["ratio_real_time"]), "process_s": med(lambda r, t: t),
+            "ratio_cpu": med(lambda r, t: r["ratio_real_time_cpu"]),
+            "per_tick_us": med(lambda r, t: r["per_tick_us"]["total"]),
+            "parts_us": {k: prof["per_tick_us"][k] for k in PARTS + ("log_write", "total")}}
 
 
 def median_of(runs, key):
@@ -90,10 +102,10 @@ def bench(build, out, repeats=3, robots=("arm2", "puma560"), sets=(), progress=p
             spun = [lcm_run(scn, build, Path(tmp) / f"{robot}_spin{i}.lcmlog", spin_us)
                     for i in range(repeats if spin_us else 0)]
             bat = [batch_run(scn, build, Path(tmp) / f"{robot}_batch{i}.lcmlog") for i in range(repeats)]
-            parts = {k: statistics.median(r["parts_us"][k] for r in bat) for k in PARTS + ("log_write",)}
+            parts = {k: statistics.median(r["parts_us"][k] for r in bat) for k in PARTS + ("log_write", "total")}
             b = {k: median_of(bat, k) for k in ("ratio", "ratio_cpu", "per_tick_us", "loop_s", "process_s")}
             # what the batch allows beside the plant: the ratio if the plant step cost nothing
-            b["ratio_without_plant"] = 1e3 / (b["per_tick_us"] - parts["plant_step"])
+            b["ratio_without_plant"] = 1e3 / (parts["total"] - parts["plant_step"])
             m = {k: median_of(lcm, k) for k in ("ratio", "per_tick_us", "loop_s", "process_s")}
             m["transport_us"] = m["per_tick_us"] - b["per_tick_us"]
             sp = {k: median_of(spun, k) for k in ("ratio", "per_tick_us", "loop_s", "process_s")} if spun else None

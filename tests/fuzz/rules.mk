@@ -87,7 +87,7 @@ ASAN_BINS   = $(filter $(BIN)/test_%,$(TEST_BINS)) $(BIN)/rcs-fw $(HOST_SIM)
 asan-bins: $(ASAN_BINS)
 
 asan-build:
-	@$(MAKE) --no-print-directory BUILD=$(ASAN_BUILD) OPT='-O1 -g' HOST_OPT= \
+	@$(MAKE) --no-print-directory BUILD=$(ASAN_BUILD) OPT='-O1 -g' HOST_OPT= FW_OPT= \
 	  CC='$(CC) $(ASAN_FLAGS)' CXX='$(CXX) $(ASAN_FLAGS)' asan-bins
 
 asan: deps
