@@ -32,7 +32,7 @@ struct BatchResult {
 };
 
 // costs: the loop's wall and CPU time, and with sections the per-tick breakdown too
-// (its clock reads cost about 0.5 us a tick, so a ratio to real time is measured without).
+// (its clock reads cost about 0.3 us a tick, so a ratio to real time is measured without).
 BatchResult run_batch(fw_app* a, const rcs_sim::Options& o, rcs_sim::Plant& plant, const rcs::VecN& q0,
                       const rcs::VecN& qd0, LogWriter& log, TickCosts* costs, bool sections = true);
 

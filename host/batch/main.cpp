@@ -31,7 +31,7 @@ const char kUsageText[] =
     "  --log FILE    the run's log (default: none; the messages are still encoded)\n"
     "  --profile     where a tick's time goes, one JSON line on stdout (per tick in us: fw_tick,\n"
     "                plant_step, state_out, command_in, total; log_write is part of fw_tick and\n"
-    "                state_out); the clock reads add about 0.5 us per tick\n"
+    "                state_out); the clock reads add about 0.3 us per tick\n"
     "  --time        the loop's wall and CPU time and its ratio to real time only, as one JSON line\n"
     "                (per_tick_us holds the total): no clock reads inside the loop\n"
     "  --fw ...      the firmware's options, up to --sim\n"

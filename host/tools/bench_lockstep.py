@@ -8,7 +8,7 @@ The ratio is plant time over the loop's wall time: over LCM from the
 logger's receive stamps of the first and the last ARM_STATE, in batch from
 rcs-batch --time (its loop, set-up excluded, no clock reads inside it; 3 runs
 per repeat, each takes tens of ms). The breakdown is rcs-batch --profile's,
-whose clock reads make its ticks about 0.5 us longer
+whose clock reads make its ticks about 0.3 us longer
 (the firmware's tick with its messages, the plant's step, the state out
 and the command in, both encoded, logged and decoded; "(log)" is the part of
 them spent writing the log); over LCM the rest of a
