@@ -23,8 +23,9 @@ batch-compare: deps
 	@$(MAKE) --no-print-directory all
 	$(PY) host/tools/batch_compare.py $(RUN_SCENARIOS)
 
-# The plant's integrator: make run's scenarios in batch at several RK4 step
-# counts against a fine reference (host/tools/integrator_study.py, docs/integrator.md).
+# The plant's integrator: make run's scenarios in batch with RK4 and Tsit5 at
+# several step counts against a fine reference (host/tools/integrator_study.py,
+# docs/integrator.md).
 .PHONY: integrator-study
 integrator-study: deps
 	@$(MAKE) --no-print-directory all
