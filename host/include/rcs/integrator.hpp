@@ -1,7 +1,9 @@
 // Fixed-step Runge-Kutta rules (classic RK4, Tsitouras's fifth order) for a
-// second-order system qdd = accel(t, q, qd), state (q, qd). Fixed-size Eigen vectors (or vectors
-// with a fixed maximum size, rcs::VecN), so the loop never allocates. Used by rcs-sim to integrate eq. (2) over one control
-// period in `substeps` steps with the torque held (zero-order hold).
+// second-order system qdd = accel(t, q, qd), state (q, qd). Fixed-size Eigen
+// vectors (or with a fixed maximum size, rcs::VecN), so the loop never
+// allocates. rcs-sim integrates eq. (2) over one control period in `substeps`
+// steps with the torque held (zero-order hold); the rule per robot is chosen
+// in docs/integrator.md.
 #pragma once
 
 #include <Eigen/Core>
