@@ -67,21 +67,12 @@ def test_the_comparison_sees_a_coarse_integration(batch, tmp_path):
     assert study.figure_change(fine, fine) == 0.0
 
 
-@pytest.mark.parametrize("value", ["euler", "1"])
-def test_a_bad_sim_integrator_is_one_line_exit_2(batch, tmp_path, value):
+@pytest.mark.parametrize("key,value", [("sim_integrator", "euler"), ("sim_integrator", "1"),
+                                       ("sim_substeps", "0"), ("sim_substeps", "2.5"), ("sim_substeps", "fast")])
+def test_a_bad_simulator_key_is_one_line_exit_2(batch, tmp_path, key, value):
     text = (scenarios.ROOT / "host/robots/puma560.robot").read_text()
     robot = tmp_path / "bad.robot"
-    robot.write_text(text.replace("\nsim_integrator = ", f"\nsim_integrator = {value}  # ", 1))
+    robot.write_text(text.replace(f"\n{key} = ", f"\n{key} = {value}  # ", 1))
     p = subprocess.run([str(batch / "bin/rcs-sim"), "--robot", str(robot), "--start-pose", "qz", "--duration", "0.01"],
                        capture_output=True, text=True, timeout=30)
-    assert p.returncode == 2 and len(p.stderr.splitlines()) == 1 and "sim_integrator" in p.stderr, p.stderr
-
-
-@pytest.mark.parametrize("value", ["0", "2.5", "fast"])
-def test_a_bad_sim_substeps_is_one_line_exit_2(batch, tmp_path, value):
-    text = (scenarios.ROOT / "host/robots/puma560.robot").read_text()
-    robot = tmp_path / "bad.robot"
-    robot.write_text(text.replace("\nsim_substeps = ", f"\nsim_substeps = {value}  # ", 1))
-    p = subprocess.run([str(batch / "bin/rcs-sim"), "--robot", str(robot), "--start-pose", "qz", "--duration", "0.01"],
-                       capture_output=True, text=True, timeout=30)
-    assert p.returncode == 2 and len(p.stderr.splitlines()) == 1 and "sim_substeps" in p.stderr, p.stderr
+    assert p.returncode == 2 and len(p.stderr.splitlines()) == 1 and key in p.stderr, p.stderr
