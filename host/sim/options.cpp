@@ -6,6 +6,7 @@
 #include <cstdlib>
 #include <cstring>
 
+#include "rcs/integrator.hpp"
 #include "rcs/parse_number.hpp"
 
 namespace rcs_sim {
@@ -329,7 +330,8 @@ bool parse_args(int argc, char** argv, Options* o) {
     } else if (opt == "--substeps") {
       o->substeps = static_cast<int>(parse_long(opt, val, 1, 100000));
     } else if (opt == "--integrator") {
-      if (val != "rk4" && val != "tsit5") throw UsageError("--integrator must be rk4 or tsit5, not '" + val + "'");
+      rcs::StepRule rule;
+      if (!rcs::parse_step_rule(val, &rule)) throw UsageError("--integrator must be rk4 or tsit5, not '" + val + "'");
       o->integrator = val;
     } else if (opt == "--period-us") {
       o->period_us = parse_long(opt, val, 100, 1000000);

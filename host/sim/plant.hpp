@@ -86,20 +86,11 @@ class Plant {
   int sim_substeps_ = 10;
 };
 
-// "rk4" or "tsit5"; false for anything else.
-inline bool parse_step_rule(const std::string& s, rcs::StepRule* r) {
-  if (s == "rk4") *r = rcs::StepRule::RK4;
-  else if (s == "tsit5") *r = rcs::StepRule::Tsit5;
-  else return false;
-  return true;
-}
-inline const char* step_rule_name(rcs::StepRule r) { return r == rcs::StepRule::RK4 ? "rk4" : "tsit5"; }
-
 // sim_integrator (default rk4) and sim_substeps (default 10) of a robot file:
 // chosen per robot in docs/integrator.md.
 inline void set_robot_integrator(const rcs::RobotFile& file, Plant* plant) {
   rcs::StepRule rule = rcs::StepRule::RK4;
-  if (file.has("sim_integrator") && !parse_step_rule(file.string("sim_integrator"), &rule))
+  if (file.has("sim_integrator") && !rcs::parse_step_rule(file.string("sim_integrator"), &rule))
     throw std::runtime_error(file.where("sim_integrator") + ": 'sim_integrator' must be rk4 or tsit5");
   int n = 10;
   if (file.has("sim_substeps")) {

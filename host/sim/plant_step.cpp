@@ -8,7 +8,7 @@ namespace rcs_sim {
 
 rcs::StepRule run_integrator(const Options& o, const Plant& plant) {
   rcs::StepRule r = plant.sim_integrator();
-  if (!o.integrator.empty()) parse_step_rule(o.integrator, &r);  // checked by the option parser
+  if (!o.integrator.empty()) rcs::parse_step_rule(o.integrator, &r);  // checked by the option parser
   return r;
 }
 

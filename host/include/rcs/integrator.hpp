@@ -7,6 +7,7 @@
 #pragma once
 
 #include <Eigen/Core>
+#include <string>
 
 namespace rcs {
 
@@ -76,6 +77,14 @@ inline void tsit5_step(Eigen::Matrix<double, N, 1, 0, MaxN, 1>& q, Eigen::Matrix
 // The plant's fixed-step rules, chosen per robot with numbers (docs/integrator.md).
 enum class StepRule { RK4, Tsit5 };
 constexpr int accel_calls_per_step(StepRule r) { return r == StepRule::RK4 ? 4 : 6; }
+
+// "rk4" or "tsit5" (robot files, rcs-sim --integrator); false for anything else.
+inline bool parse_step_rule(const std::string& s, StepRule* r) {
+  if (s == "rk4") *r = StepRule::RK4;
+  else if (s == "tsit5") *r = StepRule::Tsit5;
+  else return false;
+  return true;
+}
 
 // Integrates from t0 over dt in `substeps` equal steps of the rule.
 template <int N, int MaxN, class Accel>
