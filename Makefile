@@ -27,6 +27,9 @@ CFLAGS   := -std=c11 $(OPT) $(WARN) -MMD -MP -D_POSIX_C_SOURCE=200809L $(EXTRA_C
 # -Wno-maybe-uninitialized: GCC 12 false positives inside Eigen 3.4 products.
 CXXFLAGS := -std=c++17 $(OPT) $(WARN) -Wno-maybe-uninitialized -MMD -MP -I/usr/include/eigen3 $(EXTRA_CXXFLAGS)
 LDFLAGS  := $(EXTRA_LDFLAGS)
+# What a program linking librcs_host.a needs besides: glibc's vector math
+# (rcs/vec_math.hpp).
+HOST_LDLIBS := -lmvec -lm
 
 BIN := $(BUILD)/bin
 LIB := $(BUILD)/lib

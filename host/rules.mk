@@ -37,7 +37,7 @@ $(HOST_LIB): $(HOST_LIB_OBJS)
 
 $(HOST_SIM): $(HOST_SIM_OBJS) $(HOST_LIB) $(UDPM_RX_OBJ)
 	@mkdir -p $(dir $@)
-	$(CXX) $(LDFLAGS) $^ $(LCM_LIBS) -o $@
+	$(CXX) $(LDFLAGS) $^ $(LCM_LIBS) $(HOST_LDLIBS) -o $@
 
 ALL_TARGETS += $(HOST_LIB) $(HOST_SIM)
 
@@ -51,7 +51,7 @@ $(OBJ)/host/cli/%.o: host/cli/%.cpp
 
 $(HOST_ROBOT): $(OBJ)/host/cli/robot_main.o $(HOST_LIB)
 	@mkdir -p $(dir $@)
-	$(CXX) $(LDFLAGS) $^ -o $@
+	$(CXX) $(LDFLAGS) $^ $(HOST_LDLIBS) -o $@
 
 ALL_TARGETS += $(HOST_ROBOT)
 
@@ -61,7 +61,7 @@ HOST_TENDON := $(BIN)/rcs-tendon
 
 $(HOST_TENDON): $(OBJ)/host/cli/tendon_main.o $(HOST_LIB)
 	@mkdir -p $(dir $@)
-	$(CXX) $(LDFLAGS) $^ -o $@
+	$(CXX) $(LDFLAGS) $^ $(HOST_LDLIBS) -o $@
 
 ALL_TARGETS += $(HOST_TENDON)
 

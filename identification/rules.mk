@@ -21,7 +21,7 @@ $(IDENT_LIB): $(IDENT_LIB_OBJS)
 
 $(IDENT_BIN): $(OBJ)/identification/cli/main.o $(IDENT_LIB) $(HOST_LIB)
 	@mkdir -p $(dir $@)
-	$(CXX) $(LDFLAGS) $^ $(CERES_LIBS) -o $@
+	$(CXX) $(LDFLAGS) $^ $(CERES_LIBS) $(HOST_LDLIBS) -o $@
 
 ALL_TARGETS += $(IDENT_LIB) $(IDENT_BIN)
 

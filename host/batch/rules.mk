@@ -12,7 +12,7 @@ $(OBJ)/host/batch/%.o: host/batch/%.cpp host/rules.mk | $(LCM_GEN_STAMP)
 
 $(HOST_BATCH): $(HOST_BATCH_OBJS) $(BATCH_SIM_OBJS) $(BATCH_FW_OBJS) $(HOST_LIB) $(LIB_FW_CORE) $(LIB_LCMTYPES)
 	@mkdir -p $(dir $@)
-	$(CXX) $(LDFLAGS) $^ $(LCM_LIBS) -lm -o $@
+	$(CXX) $(LDFLAGS) $^ $(LCM_LIBS) $(HOST_LDLIBS) -o $@
 
 ALL_TARGETS += $(HOST_BATCH)
 

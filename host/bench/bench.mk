@@ -38,7 +38,7 @@ $(OBJ)/bench/firmware/%.o: firmware/%.c
 
 $(BENCH_RCS): $(OBJ)/bench/host/bench/bench_rcs.o $(BENCH_HOST_OBJS) $(BENCH_FW_OBJS)
 	@mkdir -p $(dir $@)
-	$(CXX) $(LDFLAGS) $^ -lbenchmark -pthread -lm -o $@
+	$(CXX) $(LDFLAGS) $^ -lbenchmark -pthread $(HOST_LDLIBS) -o $@
 
 $(OBJ)/bench/host/bench/bench_rcs.o: host/bench/bench_rcs.cpp
 	@mkdir -p $(dir $@)

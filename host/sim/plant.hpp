@@ -22,6 +22,7 @@
 #include "rcs/robot_file.hpp"
 #include "rcs/serial_link.hpp"
 #include "rcs/tendon.hpp"
+#include "rcs/vec_math.hpp"
 
 namespace rcs_sim {
 
@@ -245,21 +246,20 @@ class SerialPlant : public Plant {
   // integrator turns into chatter of joints at rest; s = 0.01 rad/s keeps
   // the friction torque within 1% of the toolbox's above 0.03 rad/s.
   VecN accel(double t, const VecN& q, const VecN& qd, const VecN& tau) override {
-    VecN f = VecN::Zero(m_.n);
-    for (int j = 0; j < m_.n; ++j) {
+    const int n = m_.n;
+    double sgn[rcs::kMaxJoints];  // the smoothed sgn(qd)
+    if (coulomb_) coulomb_sign(qd, sgn);
+    VecN tau_net(n);  // tau minus friction
+    for (int j = 0; j < n; ++j) {
       const rcs::Link& l = m_.links[j];
-      if (viscous_) f(j) += l.B_link * qd(j);
-      if (coulomb_) {
-        const double x = qd(j) / o_.coulomb_smoothing;  // tanh(x) is 1.0 in double for |x| > 19.1:
-        const double s = std::abs(x) > 20 ? std::copysign(1.0, x) : std::tanh(x);  // no expm1 there
-        f(j) += s > 0 ? s * l.Tc_pos_link : -s * l.Tc_neg_link;
-      }
-      f(j) *= scale_(j);
+      double f = viscous_ ? l.B_link * qd(j) : 0.0;
+      if (coulomb_) f += sgn[j] > 0 ? sgn[j] * l.Tc_pos_link : -sgn[j] * l.Tc_neg_link;
+      tau_net(j) = tau(j) - f * scale_(j);
     }
     rcs::DynOptions opt;
     opt.motor_inertia = true;
     opt.friction = false;
-    VecN a = rcs::accel(m_, d_, q, qd, tau - f, opt);
+    VecN a = rcs::accel(m_, d_, q, qd, tau_net, opt);
     const double d = disturbance(o_, t);
     for (int j = 0; j < m_.n; ++j) a(j) += d;
     return a;
@@ -288,6 +288,17 @@ class SerialPlant : public Plant {
   bool from_xy(double, double, bool, VecN*) const override { return false; }
 
  private:
+  // tanh(qd / s) for all joints in one call (rcs/vec_math.hpp); exactly +-1
+  // for |qd / s| > 20, where tanh is 1.0 in double from 19.1 on.
+  void coulomb_sign(const VecN& qd, double* sgn) const {
+    const int n = m_.n;
+    double x[rcs::kMaxJoints];
+    for (int j = 0; j < n; ++j) x[j] = qd(j) / o_.coulomb_smoothing;
+    rcs::tanh_n(x, n, sgn);
+    for (int j = 0; j < n; ++j)
+      if (std::abs(x[j]) > 20) sgn[j] = std::copysign(1.0, x[j]);
+  }
+
   VecN scale_;                 // --friction-scale per joint
   bool viscous_ = true, coulomb_ = true;  // o_.friction, decided once (accel runs 4 times a sub-step)
   rcs::SerialLink m_;

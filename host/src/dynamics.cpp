@@ -14,6 +14,14 @@ using Eigen::Vector3d;
 
 namespace {
 
+// An inertia tensor in principal axes (the toolbox's robots give them so).
+// The products with its zero entries are exact zeros, so skipping them in
+// the CRBA changes no bit of a result; checked per call rather than stored,
+// so a tensor changed after finalize() cannot make it stale.
+inline bool is_diagonal(const Matrix3d& I) {
+  return I(0, 1) == 0 && I(0, 2) == 0 && I(1, 0) == 0 && I(1, 2) == 0 && I(2, 0) == 0 && I(2, 1) == 0;
+}
+
 // Friction of one joint, link side (see dynamics.hpp).
 inline double friction1(const Link& L, double qd) {
   return L.B_link * qd + (qd > 0 ? L.Tc_pos_link : qd < 0 ? L.Tc_neg_link : 0.0);
@@ -207,7 +215,10 @@ void crba_core(const SerialLink& m, SerialLinkData& d, const DynOptions& opt) {
     const Matrix3d& R = d.R0[j + 1];
     const Vector3d c = d.p0[j + 1] + R * L.r;  // COM in frame 0
     // Inertia about frame 0's origin: R I R^T + m (|c|^2 1 - c c^T).
-    Ic.noalias() += R * L.I * R.transpose();
+    Matrix3d RI;
+    if (is_diagonal(L.I)) RI = R * L.I.diagonal().asDiagonal();  // the same products without the zeros
+    else RI.noalias() = R * L.I;
+    Ic.noalias() += RI * R.transpose();
     Ic.noalias() -= L.m * c * c.transpose();
     Ic.diagonal().array() += L.m * c.squaredNorm();
     hc += L.m * c;
@@ -232,35 +243,47 @@ void crba_core(const SerialLink& m, SerialLinkData& d, const DynOptions& opt) {
   }
 }
 
-// M = L D L^T (unit lower L in d.L's strict lower triangle, 1/D_j on its
-// diagonal) and solve M x = b. No square roots, and the solves multiply by
-// 1/D_j: the divisions and square roots of a Cholesky sit on the critical
-// path of every accel call.
-void ldlt_solve(SerialLinkData& d, int n, VecN& x) {
-  MatN& L = d.L;
-  L = d.M;
+// M = L D L^T: the unit lower L with 1/D_j on its diagonal. No square roots,
+// and the solve multiplies by 1/D_j: the divisions and square roots of a
+// Cholesky sit on the critical path of every accel call.
+struct Ldlt {
+  double L[kMaxJoints][kMaxJoints];  // row i: L_ik for k < i, 1/D_i at k = i
+};
+
+void ldlt_factor(const MatN& M, int n, Ldlt& f) {
   double D[kMaxJoints];
   for (int j = 0; j < n; ++j) {
-    double dj = L(j, j);
+    double dj = M(j, j);
     double ld[kMaxJoints];  // L_jk D_k
     for (int k = 0; k < j; ++k) {
-      ld[k] = L(j, k) * D[k];
-      dj -= ld[k] * L(j, k);
+      ld[k] = f.L[j][k] * D[k];
+      dj -= ld[k] * f.L[j][k];
     }
     D[j] = dj;  // <= 0 (or NaN) if M is not positive definite: x becomes non-finite
     const double inv = 1.0 / dj;
-    L(j, j) = inv;
+    f.L[j][j] = inv;
     for (int i = j + 1; i < n; ++i) {
-      double t = L(i, j);
-      for (int k = 0; k < j; ++k) t -= L(i, k) * ld[k];
-      L(i, j) = t * inv;
+      double t = M(i, j);
+      for (int k = 0; k < j; ++k) t -= f.L[i][k] * ld[k];
+      f.L[i][j] = t * inv;
     }
   }
-  for (int i = 0; i < n; ++i)  // L y = b
-    for (int k = 0; k < i; ++k) x(i) -= L(i, k) * x(k);
-  for (int i = 0; i < n; ++i) x(i) *= L(i, i);  // D z = y
-  for (int i = n - 1; i >= 0; --i)  // L^T x = z
-    for (int k = i + 1; k < n; ++k) x(i) -= L(k, i) * x(k);
+}
+
+// Solves M x = b in place; the sums accumulate in registers.
+void ldlt_solve(const Ldlt& f, int n, VecN& x) {
+  double y[kMaxJoints];
+  for (int i = 0; i < n; ++i) {  // L y = b
+    double s = x(i);
+    for (int k = 0; k < i; ++k) s -= f.L[i][k] * y[k];
+    y[i] = s;
+  }
+  for (int i = n - 1; i >= 0; --i) {  // L^T x = D^-1 y
+    double s = y[i] * f.L[i][i];
+    for (int k = i + 1; k < n; ++k) s -= f.L[k][i] * y[k];
+    y[i] = s;
+  }
+  for (int i = 0; i < n; ++i) x(i) = y[i];
 }
 
 }  // namespace
@@ -377,13 +400,15 @@ VecN accel(const SerialLink& m, SerialLinkData& d, const VecN& q, const VecN& qd
   check_size(m, qd, "qd");
   check_size(m, tau, "tau");
   link_transforms(m, d, q, true);
+  crba_core(m, d, opt);
+  Ldlt f;
+  ldlt_factor(d.M, n, f);  // a chain of dependent divisions: the Newton-Euler pass overlaps it
   VecN b;
   rne_pass(m, d, qd, nullptr, m.gravity, nullptr, b);  // C qd + G, one pass with qdd = 0
   VecN x = tau - b;
   if (opt.friction)
     for (int j = 0; j < n; ++j) x(j) -= friction1(m.links[j], qd(j));
-  crba_core(m, d, opt);
-  ldlt_solve(d, n, x);
+  ldlt_solve(f, n, x);
   return x;
 }
 

@@ -6,6 +6,8 @@
 #include <random>
 #include <stdexcept>
 
+#include "rcs/vec_math.hpp"
+
 namespace rcs {
 
 using Eigen::Matrix3d;
@@ -21,15 +23,17 @@ void check_size(const SerialLink& m, const VecN& v, const char* what) {
 void link_transforms(const SerialLink& m, SerialLinkData& d, const VecN& q, bool frame0) {
   check_size(m, q, "q");
   const bool standard = m.convention == Convention::Standard;
+  double th[kMaxJoints], sth[kMaxJoints], cth[kMaxJoints];
+  for (int j = 0; j < m.n; ++j) th[j] = q(j) + m.links[j].offset;
+  sin_cos(th, m.n, sth, cth);  // all n at once (a prismatic joint's are not used)
   for (int j = 0; j < m.n; ++j) {
     const Link& L = m.links[j];
     double ct = L.ct, st = L.st, dd;
     if (L.prismatic) {
-      dd = q(j) + L.offset;
+      dd = th[j];
     } else {
-      const double th = q(j) + L.offset;
-      ct = std::cos(th);
-      st = std::sin(th);
+      ct = cth[j];
+      st = sth[j];
       dd = L.d;
     }
     const double ca = L.ca, sa = L.sa;

@@ -52,7 +52,7 @@ $(FUZZ_DIR)/fuzz_lcm_log: $(FUZZ_OBJ)/tests/fuzz/fuzz_lcm_log.cpp.o $(FUZZ_OBJ)/
 
 $(FUZZ_BINS):
 	@mkdir -p $(dir $@)
-	$(FUZZ_CXX) $(FUZZ_SAN) -fsanitize=fuzzer $^ $(LCM_LIBS) -lm -o $@
+	$(FUZZ_CXX) $(FUZZ_SAN) -fsanitize=fuzzer $^ $(LCM_LIBS) $(HOST_LDLIBS) -o $@
 
 # Seeds: encoded messages and frames from the generated types and the codec,
 # the repo's robot files, a small log (tests/fuzz/make_seeds.c).

@@ -22,7 +22,7 @@ TEST_BINS += $(BIN)/test_fw_core $(LIB)/heap_probe.so $(BIN)/heap_probe_selftest
 
 $(BIN)/test_params_agree: $(OBJ)/tests/unit/test_params_agree.o $(FW_INIT_OBJS) $(LIB_FW_CORE) $(LIB)/librcs_host.a
 	@mkdir -p $(dir $@)
-	$(CXX) $^ $(GTEST_LIBS) -lm -o $@
+	$(CXX) $^ $(GTEST_LIBS) $(HOST_LDLIBS) -o $@
 
 TEST_BINS += $(BIN)/test_params_agree
 
@@ -34,7 +34,7 @@ TEST_BINS += $(BIN)/test_fw_serial
 
 $(BIN)/test_rne_agree: $(OBJ)/tests/unit/test_rne_agree.o $(FW_INIT_OBJS) $(LIB_FW_CORE) $(LIB)/librcs_host.a
 	@mkdir -p $(dir $@)
-	$(CXX) $^ $(GTEST_LIBS) -lm -o $@
+	$(CXX) $^ $(GTEST_LIBS) $(HOST_LDLIBS) -o $@
 
 TEST_BINS += $(BIN)/test_rne_agree
 
@@ -46,7 +46,7 @@ TEST_BINS += $(BIN)/test_fw_tension
 
 $(BIN)/test_fw_xjoint: $(OBJ)/tests/unit/test_fw_xjoint.o $(FW_INIT_OBJS) $(LIB_FW_CORE) $(LIB)/librcs_host.a
 	@mkdir -p $(dir $@)
-	$(CXX) $^ $(GTEST_LIBS) -lm -o $@
+	$(CXX) $^ $(GTEST_LIBS) $(HOST_LDLIBS) -o $@
 
 TEST_BINS += $(BIN)/test_fw_xjoint
 
@@ -58,6 +58,6 @@ TEST_BINS += $(BIN)/test_fw_can
 
 $(BIN)/test_dbc_agree: $(OBJ)/tests/unit/test_dbc_agree.o $(LIB_FW_CORE) $(LIB)/librcs_host.a
 	@mkdir -p $(dir $@)
-	$(CXX) $^ $(GTEST_LIBS) -lm -o $@
+	$(CXX) $^ $(GTEST_LIBS) $(HOST_LDLIBS) -o $@
 
 TEST_BINS += $(BIN)/test_dbc_agree

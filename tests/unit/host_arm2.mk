@@ -9,6 +9,6 @@ $(OBJ)/tests/unit/test_host_arm2.o: tests/unit/test_host_arm2.cpp
 # gtest_main before gtest: static libraries resolve left to right.
 $(TEST_HOST_ARM2): $(OBJ)/tests/unit/test_host_arm2.o $(LIB)/librcs_host.a
 	@mkdir -p $(dir $@)
-	$(CXX) $(LDFLAGS) $^ -lgtest_main -lgtest -pthread -o $@
+	$(CXX) $(LDFLAGS) $^ $(HOST_LDLIBS) -lgtest_main -lgtest -pthread -o $@
 
 TEST_BINS += $(TEST_HOST_ARM2)

@@ -11,6 +11,6 @@ $(TEST_HOST_SERIAL_OBJS): $(OBJ)/tests/unit/%.o: tests/unit/%.cpp
 
 $(TEST_HOST_SERIAL): $(TEST_HOST_SERIAL_OBJS) $(LIB)/librcs_host.a | $(BIN)/rcs-robot
 	@mkdir -p $(dir $@)
-	$(CXX) $(LDFLAGS) $^ -lgtest_main -lgtest -pthread -o $@
+	$(CXX) $(LDFLAGS) $^ $(HOST_LDLIBS) -lgtest_main -lgtest -pthread -o $@
 
 TEST_BINS += $(TEST_HOST_SERIAL)

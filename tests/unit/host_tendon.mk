@@ -12,6 +12,6 @@ $(TEST_HOST_TENDON_OBJS): $(OBJ)/tests/unit/%.o: tests/unit/%.cpp
 
 $(TEST_HOST_TENDON): $(TEST_HOST_TENDON_OBJS) $(LIB)/librcs_host.a | $(BIN)/rcs-tendon
 	@mkdir -p $(dir $@)
-	$(CXX) $(LDFLAGS) $^ -lgtest_main -lgtest -pthread -o $@
+	$(CXX) $(LDFLAGS) $^ $(HOST_LDLIBS) -lgtest_main -lgtest -pthread -o $@
 
 TEST_BINS += $(TEST_HOST_TENDON)

@@ -12,6 +12,6 @@ $(TEST_IDENT_OBJS): $(OBJ)/tests/unit/%.o: tests/unit/%.cpp | $(LCM_GEN_STAMP)
 
 $(TEST_IDENT): $(TEST_IDENT_OBJS) $(IDENT_LIB) $(HOST_LIB) | $(IDENT_BIN)
 	@mkdir -p $(dir $@)
-	$(CXX) $(LDFLAGS) $^ $(CERES_LIBS) -lgtest_main -lgtest -pthread -o $@
+	$(CXX) $(LDFLAGS) $^ $(CERES_LIBS) $(HOST_LDLIBS) -lgtest_main -lgtest -pthread -o $@
 
 TEST_BINS += $(TEST_IDENT)

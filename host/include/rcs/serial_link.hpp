@@ -131,7 +131,7 @@ struct SerialLinkData {
   std::array<Eigen::Matrix3d, kMaxJoints> Ic;
   std::array<Eigen::Vector3d, kMaxJoints> hc;
   std::array<double, kMaxJoints> mc;
-  MatN M, L;                           // inertia matrix and its LDL^T factors (1/D on L's diagonal)
+  MatN M;                              // inertia matrix
   std::array<MatN, kMaxJoints> dM;     // dM/dq_k, by coriolis()
   VecN tmp;
 };
