@@ -363,7 +363,7 @@ def puma560(build, out):
               f"{r['error']['qd_max_abs_rad_s']:15.1e} {r['accel_calls']:12d}{extra}")
     print(f"  reference step-halving check (h vs 2h): q {ref_conv['q_max_abs_rad']:.1e} rad, "
           f"qd {ref_conv['qd_max_abs_rad_s']:.1e} rad/s")
-    print("  (ours: 1 CRBA + 1 Newton-Euler pass + Cholesky per accel call; the toolbox's accel: 2 frne C calls, "
+    print("  (ours: 1 CRBA + 1 Newton-Euler pass + LDL^T per accel call; the toolbox's accel: 2 frne C calls, "
           "n + 1 Newton-Euler passes; the Toolbox paper's MATLAB fdyn took 1697 s on a 33 MHz 486)")
     summary = {
         "robot": PUMA_ROBOT, "states_file": os.path.relpath(states, REPO), "load_average_1min": os.getloadavg()[0],

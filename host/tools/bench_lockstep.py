@@ -3,6 +3,8 @@
 (rcs-fw, rcs-sim and rcs-logger, three processes) and in batch (rcs-batch,
 one process, the same log written), for the arm2 and the Puma 560 scenarios
 of `make run`; medians of a few repeats, with the per-tick cost breakdown.
+The arm2 has a second row at one RK4 sub-step (plant.substeps=1), which
+keeps arm2_pi_sat's figures within 9e-12 rad of the robot file's ten.
 
 The ratio is plant time over the loop's wall time: over LCM from the
 logger's receive stamps of the first and the last ARM_STATE, in batch from
@@ -38,6 +40,10 @@ import scenarios  # noqa: E402
 from lcmlog import LogReader  # noqa: E402
 
 SCENARIOS = {"arm2": "arm2_pi_sat", "puma560": "puma560_pi_sat"}
+# Further rows per robot: (label, overrides). arm2_pi_sat at one RK4 sub-step
+# stays within 9e-12 rad of its figures at the robot file's ten
+# (docs/integrator.md); the robot file keeps ten for the chattering scenarios.
+EXTRA_CASES = {"arm2": [("arm2_pi_sat rk4x1", ("plant.substeps=1",))]}
 PARTS = ("fw_tick", "plant_step", "state_out", "command_in")
 
 
@@ -93,10 +99,17 @@ def bench(build, out, repeats=3, robots=("arm2", "puma560"), sets=(), progress=p
     written to out/bench/lockstep.json. lcm_spin: over LCM with --spin-us
     spin_us on both programs (0: not run)."""
     result = {}
+    cases = []
+    for robot in robots:
+        cases.append((robot, SCENARIOS[robot], tuple(sets)))
+        if not sets:  # the extra rows only beside the scenarios as they are
+            cases += [(label, SCENARIOS[robot], extra) for label, extra in EXTRA_CASES.get(robot, [])]
     with tempfile.TemporaryDirectory() as tmp:
-        for robot in robots:
-            scn = scenarios.load(SCENARIOS[robot], sets)
-            progress(f"[bench] lockstep {scn.name}: {repeats} runs over LCM"
+        for key, name, case_sets in cases:
+            robot = key.replace(" ", "_")
+            scn = scenarios.load(name, case_sets)
+            label = key if " " in key else scn.name
+            progress(f"[bench] lockstep {label}: {repeats} runs over LCM"
                      + (f", {repeats} over LCM with --spin-us {spin_us}" if spin_us else "") + f", {repeats} in batch ...")
             lcm = [lcm_run(scn, build, Path(tmp) / f"{robot}_lcm{i}.lcmlog") for i in range(repeats)]
             spun = [lcm_run(scn, build, Path(tmp) / f"{robot}_spin{i}.lcmlog", spin_us)
@@ -109,7 +122,7 @@ def bench(build, out, repeats=3, robots=("arm2", "puma560"), sets=(), progress=p
             m = {k: median_of(lcm, k) for k in ("ratio", "per_tick_us", "loop_s", "process_s")}
             m["transport_us"] = m["per_tick_us"] - b["per_tick_us"]
             sp = {k: median_of(spun, k) for k in ("ratio", "per_tick_us", "loop_s", "process_s")} if spun else None
-            result[robot] = {"scenario": scn.name, "sets": list(sets), "ticks": lcm[0]["ticks"], "repeats": repeats,
+            result[key] = {"scenario": label, "sets": list(case_sets), "ticks": lcm[0]["ticks"], "repeats": repeats,
                              "lcm": m, "lcm_spin": sp and dict(sp, spin_us=spin_us), "batch": dict(b, parts_us=parts),
                              "runs": {"lcm": lcm, "lcm_spin": spun, "batch": bat}}
     path = Path(json_path) if json_path else Path(out) / "bench" / "lockstep.json"
@@ -123,12 +136,12 @@ def bench(build, out, repeats=3, robots=("arm2", "puma560"), sets=(), progress=p
 def table(result):
     lines = ["lockstep ratio to real time (median of repeats; per tick in us; LCM spin: both programs with "
              "--spin-us, busy polling):",
-             f"  {'scenario':<16}{'LCM':>8}{'LCM spin':>10}{'batch':>8}{'(CPU)':>9}   {'plant step':>10}{'fw tick':>9}"
+             f"  {'scenario':<20}{'LCM':>8}{'LCM spin':>10}{'batch':>8}{'(CPU)':>9}   {'plant step':>10}{'fw tick':>9}"
              f"{'state out':>10}{'cmd in':>8}{'(log)':>7}{'batch':>8}{'LCM':>8}{'transport':>10}{'batch w/o plant':>17}"]
     for r in result.values():
         p = r["batch"]["parts_us"]
         spin = f"{r['lcm_spin']['ratio']:>9.1f}x" if r.get("lcm_spin") else f"{'-':>10}"
-        lines.append(f"  {r['scenario']:<16}{r['lcm']['ratio']:>7.1f}x{spin}{r['batch']['ratio']:>7.1f}x"
+        lines.append(f"  {r['scenario']:<20}{r['lcm']['ratio']:>7.1f}x{spin}{r['batch']['ratio']:>7.1f}x"
                      f"{r['batch']['ratio_cpu']:>8.1f}x   "
                      f"{p['plant_step']:>10.2f}{p['fw_tick']:>9.2f}{p['state_out']:>10.2f}{p['command_in']:>8.2f}{p['log_write']:>7.2f}"
                      f"{r['batch']['per_tick_us']:>8.2f}{r['lcm']['per_tick_us']:>8.2f}{r['lcm']['transport_us']:>10.2f}"
