@@ -300,7 +300,7 @@ class SerialPlant : public Plant {
   }
 
   VecN scale_;                 // --friction-scale per joint
-  bool viscous_ = true, coulomb_ = true;  // o_.friction, decided once (accel runs 4 times a sub-step)
+  bool viscous_ = true, coulomb_ = true;  // o_.friction, decided once (accel runs at every stage)
   rcs::SerialLink m_;
   rcs::SerialLinkData d_;
   PlantOptions o_;

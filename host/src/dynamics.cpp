@@ -402,7 +402,7 @@ VecN accel(const SerialLink& m, SerialLinkData& d, const VecN& q, const VecN& qd
   link_transforms(m, d, q, true);
   crba_core(m, d, opt);
   Ldlt f;
-  ldlt_factor(d.M, n, f);  // a chain of dependent divisions: the Newton-Euler pass overlaps it
+  ldlt_factor(d.M, n, f);
   VecN b;
   rne_pass(m, d, qd, nullptr, m.gravity, nullptr, b);  // C qd + G, one pass with qdd = 0
   VecN x = tau - b;
