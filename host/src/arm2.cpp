@@ -128,10 +128,14 @@ Eigen::Vector2d bias(const Arm2Model& a, const Eigen::Vector2d& q, const Eigen::
   return cor + gravity(a, q);
 }
 
+// No tanh for a joint without Coulomb friction (the robot file's arm2 has
+// none; the plant calls this at every stage): its term is an exact zero.
 Eigen::Vector2d friction(const Arm2Model& a, const Eigen::Vector2d& qd) {
   Eigen::Vector2d f;
-  for (int i = 0; i < 2; ++i)
-    f(i) = a.viscous[i] * qd(i) + a.coulomb[i] * std::tanh(qd(i) / a.coulomb_vel_scale);
+  for (int i = 0; i < 2; ++i) {
+    f(i) = a.viscous[i] * qd(i);
+    if (a.coulomb[i] != 0) f(i) += a.coulomb[i] * std::tanh(qd(i) / a.coulomb_vel_scale);
+  }
   return f;
 }
 
