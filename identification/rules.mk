@@ -4,6 +4,7 @@
 IDENT_LIB      := $(LIB)/librcs_ident.a
 IDENT_LIB_OBJS := $(patsubst identification/src/%.cpp,$(OBJ)/identification/src/%.o,$(wildcard identification/src/*.cpp))
 IDENT_BIN      := $(BIN)/rcs-ident
+IDENT_CLI_OBJS := $(patsubst identification/cli/%.cpp,$(OBJ)/identification/cli/%.o,$(wildcard identification/cli/*.cpp))
 # -fno-strict-aliasing: the generated LCM C++ headers (see host/rules.mk).
 IDENT_CXXFLAGS := -Iidentification/include $(HOST_INC) -I$(GEN)/cpp -fno-strict-aliasing
 # Ceres 2.1 of Debian 12 is a shared library that brings its own SuiteSparse,
@@ -19,7 +20,7 @@ $(IDENT_LIB): $(IDENT_LIB_OBJS)
 	@rm -f $@
 	ar rcs $@ $^
 
-$(IDENT_BIN): $(OBJ)/identification/cli/main.o $(IDENT_LIB) $(HOST_LIB)
+$(IDENT_BIN): $(IDENT_CLI_OBJS) $(IDENT_LIB) $(HOST_LIB)
 	@mkdir -p $(dir $@)
 	$(CXX) $(LDFLAGS) $^ $(CERES_LIBS) $(HOST_LDLIBS) -o $@
 
