@@ -10,7 +10,7 @@ PY_VPY     := $(PY_VENV)/bin/python
 PY_REQ     := host/python/requirements.txt
 PY_REQ_STAMP := $(PY_VENV)/.rcs-requirements
 PY_STAMP   := $(PY_VENV)/.rcs-installed
-PY_SOURCES := $(wildcard host/python/pyproject.toml host/python/CMakeLists.txt host/python/src/*.cpp host/python/rcs/*.py) \
+PY_SOURCES := $(wildcard host/python/pyproject.toml host/python/CMakeLists.txt host/python/src/*.cpp host/python/src/*.hpp host/python/rcs/*.py) \
               $(wildcard host/src/*.cpp host/include/rcs/*.hpp host/robots/*.robot lcmtypes/*.lcm)
 PY_CCACHE  := $(if $(shell command -v ccache 2>/dev/null),-DCMAKE_CXX_COMPILER_LAUNCHER=ccache)
 
